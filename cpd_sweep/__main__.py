@@ -1,0 +1,5 @@
+import sys
+
+from cpd_sweep.cli import main
+
+sys.exit(main())

@@ -1,0 +1,121 @@
+"""TOML case files and presets -> validated ``Params``, ``Solver``, ``Output``.
+
+A case file (one run)::
+
+    [case]
+    name = "hard_cpd"
+    description = "..."
+    preset = "hard"            # optional: cpd_sweep/presets/hard.toml
+
+    [params]                   # overrides, SI units (see params.SCHEMA for every key)
+    axial_impact_amplitude = 5e3
+
+    [solver]                   # dt (s or "auto"), t_end, t_transient, dt_safety, ...
+    [output]                   # stride
+
+Merge order: schema defaults <- preset <- ``[params]``. Every unknown key, wrong type or
+out-of-range value raises ``ValueError`` naming the key path, before anything is compiled or run.
+"""
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from cpd_sweep.model import Output, Solver, check_solver
+from cpd_sweep.params import Params, make_params, suggest
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run as read from a case file; ``text`` is the file's full text (provenance)."""
+
+    name: str
+    description: str
+    preset: str | None
+    params: Params
+    solver: Solver
+    output: Output
+    text: str
+
+
+def list_presets() -> list[str]:
+    """Names of the shipped presets."""
+    folder = resources.files("cpd_sweep") / "presets"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def preset_values(name: str, key: str = "case.preset") -> dict:
+    """The ``[params]`` table of a shipped preset."""
+    if name not in list_presets():
+        raise ValueError(f"{key} = {name!r}: unknown preset{suggest(name, list_presets())}; "
+                         f"available: {', '.join(list_presets())}")
+    text = (resources.files("cpd_sweep") / "presets" / f"{name}.toml").read_text()
+    return tomllib.loads(text).get("params", {})
+
+
+def merged_params(preset: str | None, overrides: dict, prefix: str = "params.") -> Params:
+    """Defaults <- preset <- overrides, validated."""
+    values = dict(preset_values(preset)) if preset else {}
+    if "rotary_speed_rpm" in overrides:
+        values.pop("rotary_speed", None)
+    if "sections" in overrides:
+        for key in [k for k in values if k.startswith(("pipe_", "collar_"))]:
+            values.pop(key)
+    values.update(overrides)
+    return make_params(values, prefix=prefix)
+
+
+def _check_keys(table: dict, allowed, prefix: str) -> None:
+    for key in table:
+        if key not in allowed:
+            raise ValueError(f"{prefix}{key}: unknown key{suggest(key, allowed)}; "
+                             f"allowed: {', '.join(allowed)}")
+
+
+def make_solver(table: dict, prefix: str = "solver.") -> Solver:
+    """Validated :class:`Solver` from a ``[solver]`` table."""
+    names = [f.name for f in dataclasses.fields(Solver)]
+    _check_keys(table, names, prefix)
+    for key, val in table.items():
+        if key == "dt" and val == "auto":
+            continue
+        if isinstance(val, bool) or not isinstance(val, (int, float)):
+            raise ValueError(f"{prefix}{key} = {val!r}: must be a number"
+                             + (' or "auto"' if key == "dt" else ""))
+    solver = Solver(**{k: (v if isinstance(v, str) else float(v)) for k, v in table.items()})
+    check_solver(solver)
+    return solver
+
+
+def make_output(table: dict, prefix: str = "output.") -> Output:
+    """Validated :class:`Output` from an ``[output]`` table."""
+    _check_keys(table, ["stride"], prefix)
+    stride = table.get("stride", Output.stride)
+    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 0:
+        raise ValueError(f"{prefix}stride = {stride!r}: must be a whole number >= 0 "
+                         "(0 = summaries only)")
+    return Output(stride=stride)
+
+
+def parse_case(text: str) -> Case:
+    """Parse a case file's text."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"not valid TOML: {exc}") from None
+    _check_keys(doc, ["case", "params", "solver", "output"], "")
+    head = doc.get("case", {})
+    _check_keys(head, ["name", "description", "preset"], "case.")
+    preset = head.get("preset")
+    return Case(name=str(head.get("name", "case")), description=str(head.get("description", "")),
+                preset=preset, params=merged_params(preset, doc.get("params", {})),
+                solver=make_solver(doc.get("solver", {})),
+                output=make_output(doc.get("output", {})), text=text)
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a case file."""
+    return parse_case(Path(path).read_text())

@@ -1,0 +1,87 @@
+"""Label run results as xarray Datasets: units, long names, CF status flags, provenance."""
+from __future__ import annotations
+
+import datetime
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from cpd_sweep.metrics import SUMMARY_VARS
+from cpd_sweep.model import Status
+from cpd_sweep.outputs import TRACE_VARS
+
+STATUS_ATTRS = {
+    "long_name": "run status",
+    "flag_values": np.array([s.value for s in Status], dtype=np.int8),
+    "flag_meanings": " ".join(s.name for s in Status),
+}
+
+
+def package_versions() -> str:
+    """``name=version`` of the packages a result depends on."""
+    names = ("cpd_sweep", "numpy", "numba", "xarray", "netCDF4", "dask", "distributed")
+    out = []
+    for name in names:
+        try:
+            out.append(f"{name}={metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{name}=absent")
+    return " ".join(out)
+
+
+def git_commit() -> str:
+    """The source tree's git commit, or "unknown" outside a checkout."""
+    try:
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+        return out.stdout.strip() if out.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def provenance_attrs() -> dict:
+    """Global attributes every result file carries."""
+    return {
+        "Conventions": "CF-1.10",
+        "source": "cpd_sweep drill-string model (lumped chain, Detournay-Defourny law, RK4)",
+        "package_versions": package_versions(),
+        "git_commit": git_commit(),
+        "host": f"{platform.node()} {platform.machine()} {platform.processor()}".strip(),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
+                case_text: str = "") -> xr.Dataset:
+    """One run as a Dataset: traces over ``time``, summaries as 0-d variables, ``status``."""
+    time = result.traces[0]
+    data = {}
+    for i, var in enumerate(TRACE_VARS[1:], start=1):
+        data[var.name] = ("time", result.traces[i], {"units": var.units,
+                                                       "long_name": var.long_name})
+    for i, var in enumerate(SUMMARY_VARS):
+        data[var.name] = ((), result.summary[i], {"units": var.units, "long_name": var.long_name,
+                                                  "window": f"t >= {solver.t_transient} s"})
+    data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
+    ds = xr.Dataset(data, coords={"time": ("time", time, {"units": "s", "long_name": "time",
+                                                            "standard_name": "time"})})
+    ds.attrs.update(provenance_attrs())
+    ds.attrs.update({
+        "title": title,
+        "case_toml": case_text,
+        "parameters": repr(params),
+        "solver": (f"RK4 fixed step dt={result.dt!r} s (requested {solver.dt!r}), "
+                   f"n_steps={result.n_steps}, t_end={solver.t_end} s, "
+                   f"t_transient={solver.t_transient} s, output stride={output.stride}, "
+                   f"history_resolution={solver.history_resolution}, "
+                   f"history_sectors={solver.history_sectors}"),
+        "dt": result.dt,
+        "n_nodes": result.n_nodes,
+        "history_out_of_range": result.history_out_of_range,
+    })
+    return ds

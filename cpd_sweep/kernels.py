@@ -1,0 +1,99 @@
+"""The integration loop: fixed-step RK4 of the drill string with the delay history, traces and
+streaming summaries, all in one njit kernel (the only module that imports both physics and
+numerics).
+
+Status codes returned by :func:`integrate` (mirrored by ``model.Status``):
+0 ``ok``; 1 ``non_finite`` (the state became NaN or infinite; the run stopped there, remaining
+trace samples are NaN, summaries are NaN).
+"""
+import math
+
+import numpy as np
+
+from cpd_sweep.numerics.accumulate import acc_finalize, acc_reset, acc_update
+from cpd_sweep.numerics.history import history_record
+from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
+from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
+                                      N_DIAG)
+from cpd_sweep.physics.rhs import rhs
+
+STATUS_OK, STATUS_NON_FINITE = 0, 1
+
+
+@njit
+def _record(trace, col, t, y, k1, diag, n):
+    b = n - 1
+    trace[0, col] = t
+    trace[1, col] = y[b]
+    trace[2, col] = y[n + b]
+    trace[3, col] = k1[n + b]  # acceleration from the right-hand side, not differenced
+    trace[4, col] = y[2 * n + b]
+    trace[5, col] = y[3 * n + b]
+    trace[6, col] = diag[D_WOB]
+    trace[7, col] = diag[D_TOB]
+    trace[8, col] = diag[D_DOC]
+    trace[9, col] = diag[D_TAU]
+    trace[10, col] = diag[D_HOOK]
+    trace[11, col] = diag[D_SURFACE_TORQUE]
+    trace[12, col] = y[n]
+    trace[13, col] = y[3 * n]
+
+
+@njit
+def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
+    """Integrate one run in place; return a status code.
+
+    Parameters
+    ----------
+    p : record of ``layout.RUN_DTYPE`` (``dt`` s, ``n_steps``, ``stride``, ``n_transient`` ...)
+    chain : (N_CHAIN_ROWS, n) float64 chain table
+    y : (4 n,) float64 initial state, overwritten with the final state
+    hist, meta : delay history (``numerics.history``), initialised
+    work : (6, max(4 n, n + N_DIAG)) float64 scratch (RK4 stages, stage state; row 5: element
+        forces, then diagnostics)
+    trace : (N_TRACES, n_out) float64, filled every ``stride`` steps from step 0 (n_out may be 0)
+    acc : (N_ACC,) float64 accumulator scratch; summary : (N_SUMMARY,) float64 output
+    Window for the summaries: steps ``n_transient <= step < n_steps``.
+    """
+    n = chain.shape[1]
+    b = n - 1
+    k1, k2, k3, k4, stage = work[0], work[1], work[2], work[3], work[4]
+    f = work[5, :n]
+    diag = work[5, n:n + N_DIAG]
+    dt = p.dt
+    n_out = trace.shape[1]
+    col = 0
+    status = STATUS_OK
+    acc_reset(acc)
+    for step in range(p.n_steps + 1):
+        t = step * dt
+        rhs(t, y, k1, p, chain, hist, meta, f, diag)
+        if p.stride > 0 and step % p.stride == 0 and col < n_out:
+            _record(trace, col, t, y, k1, diag, n)
+            col += 1
+        if step == p.n_steps:
+            break
+        if step >= p.n_transient:
+            acc_update(acc, t, k1[n + b], y[n + b], y[3 * n + b], y[b], diag[D_WOB],
+                       diag[D_TOB], p.Omega0, p.stick_threshold)
+        rk4_stage(stage, y, 0.5 * dt, k1)
+        rhs(t + 0.5 * dt, stage, k2, p, chain, hist, meta, f, diag)
+        rk4_stage(stage, y, 0.5 * dt, k2)
+        rhs(t + 0.5 * dt, stage, k3, p, chain, hist, meta, f, diag)
+        rk4_stage(stage, y, dt, k3)
+        rhs(t + dt, stage, k4, p, chain, hist, meta, f, diag)
+        th0, om0, u0, v0 = y[2 * n + b], y[3 * n + b], y[b], y[n + b]
+        rk4_combine(y, dt, k1, k2, k3, k4)
+        if not (math.isfinite(y[b]) and math.isfinite(y[3 * n + b])
+                and math.isfinite(y[n + b]) and math.isfinite(y[2 * n + b])):
+            status = STATUS_NON_FINITE
+            break
+        history_record(hist, meta, t, dt, th0, om0, u0, v0, y[2 * n + b], y[3 * n + b], y[b],
+                       y[n + b])
+    if status == STATUS_OK:
+        acc_finalize(acc, p.Omega0, p.a, summary)
+    else:
+        trace[:, col:] = np.nan
+        summary[:] = np.nan
+    return status

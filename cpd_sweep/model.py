@@ -1,0 +1,236 @@
+"""The Python face of the kernels: validate, build the chain and initial state, allocate, call
+:func:`cpd_sweep.kernels.integrate`, and name the outputs. One run is :func:`run_point`; the
+sweep calls the same function for every grid point.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cpd_sweep import kernels
+from cpd_sweep.chain import Chain, buoyancy_factor, build_chain
+from cpd_sweep.metrics import SUMMARY_NAMES
+from cpd_sweep.numerics.accumulate import N_ACC
+from cpd_sweep.numerics.history import history_init
+from cpd_sweep.physics.bit_rock import bit_rock_force
+from cpd_sweep.physics.layout import (LAW_CODES, MOTION_CODES, N_CHAIN_ROWS, N_DIAG, N_TRACES,
+                                      ROW_C_AXIAL, ROW_C_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
+                                      ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, RUN_DTYPE,
+                                      WAVEFORM_CODES)
+from cpd_sweep.stability import stability_limit
+
+
+class Status(enum.IntEnum):
+    """Outcome of one run (the kernel's status codes)."""
+
+    ok = kernels.STATUS_OK
+    non_finite = kernels.STATUS_NON_FINITE
+
+
+@dataclass(frozen=True)
+class Solver:
+    """Time-integration settings.
+
+    dt : float [s] or "auto" (``dt_safety`` times the RK4 stability limit of the linearised
+        string, and at most 1/50 of the impact period when impacts are on)
+    t_end : float [s], simulated time; t_transient : float [s], start of the analysis window
+    history_resolution : grid spacing of the delay history in units of ``Omega0 * dt``
+    history_sectors : angle span of the history ring in blade sectors ``2 pi / N``; backward
+        rotation deeper than ``(history_sectors - 1)`` sectors is clamped (counted)
+    """
+
+    dt: float | str = 1e-4
+    t_end: float = 30.0
+    t_transient: float = 0.0
+    dt_safety: float = 0.5
+    history_resolution: float = 1.0
+    history_sectors: float = 2.0
+
+
+@dataclass(frozen=True)
+class Output:
+    """What to keep: traces every ``stride`` steps (``stride = 0``: summaries only)."""
+
+    stride: int = 10
+
+
+@dataclass
+class RunResult:
+    """Everything one run returns: traces (N_TRACES, n_out), summary (N_SUMMARY,), status."""
+
+    traces: np.ndarray
+    summary: np.ndarray
+    status: Status
+    dt: float
+    n_steps: int
+    history_out_of_range: int
+    n_nodes: int
+
+
+def steady_loads(p) -> tuple[float, float, float]:
+    """Steady drilling ``(d0 [m], WOB [N], TOB [N m])`` with ``d0 = V0 2 pi / (N Omega0)``."""
+    if p.bit_rock_law == "none":
+        return 0.0, 0.0, 0.0
+    d0 = p.feed_velocity * 2.0 * math.pi / (p.blade_count * p.rotary_speed)
+    w, t = bit_rock_force(d0, p.feed_velocity, p.rotary_speed, p.intrinsic_specific_energy,
+                          p.contact_stress, p.bit_radius, float(p.blade_count),
+                          p.cutter_inclination, p.wear_flat_length, p.friction_coefficient,
+                          p.bit_geometry_factor)
+    return d0, w, t
+
+
+def static_axial(p, chain: Chain, wob: float) -> np.ndarray:
+    """Axial displacements [m] of the string hanging on the top spring in static equilibrium
+    with the buoyed weight and a force ``wob`` pushing the bit up (hook at 0)."""
+    weight = buoyancy_factor(p) * p.gravity * chain.mass
+    # tension below node i carries the weight of every node under it, minus the WOB
+    tension = np.cumsum(weight[::-1])[::-1] - wob
+    u = np.empty(chain.n_nodes)
+    u[0] = tension[0] / p.top_axial_stiffness
+    u[1:] = u[0] + np.cumsum(tension[1:] / chain.axial_stiffness)
+    return u
+
+
+def static_twist(p, chain: Chain, tob: float) -> np.ndarray:
+    """Angles [rad] of the string carrying torque ``tob`` from the table (at angle 0)."""
+    theta = np.empty(chain.n_nodes)
+    theta[0] = -tob / p.top_torsional_stiffness
+    theta[1:] = theta[0] - np.cumsum(tob / chain.torsional_stiffness)
+    return theta
+
+
+def initial_state(p, chain: Chain):
+    """Initial state vector and linear history ``(y0, (theta_ref, u_ref, du_dphi, t_ref,
+    dt_dphi))`` for ``p.initial_state``:
+
+    - ``steady``: WOB and TOB from the law at the steady depth of cut, the chain in static
+      equilibrium under them, all nodes moving at V0 and Omega0, and a history of steady
+      drilling before t = 0 (so the steady state is an exact fixed point);
+    - ``rest``: not turning and untwisted, axial static equilibrium on bottom with the steady
+      WOB (the bit indented by the steady depth of cut into a flat hole bottom); the top drive
+      moves at V0 and Omega0 from t = 0. An imposed channel moves at its imposed speed.
+    Both add the ``initial_bit_*_perturbation`` to the bit velocities.
+    """
+    n = chain.n_nodes
+    d0, wob, tob = steady_loads(p)
+    y = np.zeros(4 * n)
+    y[:n] = static_axial(p, chain, wob)
+    u_b = y[n - 1]
+    if p.initial_state == "steady":
+        y[n:2 * n] = p.feed_velocity
+        y[2 * n:3 * n] = static_twist(p, chain, tob)
+        y[3 * n:] = p.rotary_speed
+        th_b = y[3 * n - 1]
+        hist = (th_b, u_b, p.feed_velocity / p.rotary_speed, 0.0, 1.0 / p.rotary_speed)
+    else:
+        if p.axial_motion == "imposed":
+            y[n:2 * n] = p.feed_velocity
+        if p.torsional_motion == "imposed":
+            y[3 * n:] = p.rotary_speed
+        hist = (0.0, u_b - d0, 0.0, 0.0, 0.0)
+    y[2 * n - 1] += p.initial_bit_axial_velocity_perturbation
+    y[4 * n - 1] += p.initial_bit_rotary_speed_perturbation
+    return y, hist
+
+
+def chain_table(p, chain: Chain) -> np.ndarray:
+    """The kernel's (N_CHAIN_ROWS, n) chain table (layout in ``physics.layout``)."""
+    n = chain.n_nodes
+    tab = np.zeros((N_CHAIN_ROWS, n))
+    tab[ROW_INV_MASS] = 1.0 / chain.mass
+    tab[ROW_INV_INERTIA] = 1.0 / chain.inertia
+    tab[ROW_K_AXIAL, :n - 1] = chain.axial_stiffness
+    tab[ROW_K_TORSION, :n - 1] = chain.torsional_stiffness
+    tab[ROW_C_AXIAL, :n - 1] = chain.axial_damping
+    tab[ROW_C_TORSION, :n - 1] = chain.torsional_damping
+    tab[ROW_WEIGHT] = buoyancy_factor(p) * p.gravity * chain.mass
+    return tab
+
+
+def resolve_dt(p, chain: Chain, solver: Solver) -> float:
+    """The step [s]: checked against the RK4 stability limit, or chosen from it."""
+    limit = stability_limit(p, chain)
+    if solver.dt == "auto":
+        dt = solver.dt_safety * limit
+        if p.impact_frequency > 0 and (p.axial_impact_amplitude > 0
+                                       or p.torsional_impact_amplitude > 0):
+            dt = min(dt, 1.0 / (50.0 * p.impact_frequency))
+        dt = min(dt, solver.t_end / 10.0)
+    else:
+        dt = float(solver.dt)
+        if dt > limit:
+            raise ValueError(f"solver.dt = {dt!r} s: above the RK4 stability limit "
+                             f"{limit:.4g} s of this string; allowed (0, {limit:.4g}] s "
+                             "(or dt = \"auto\")")
+    tau0 = 2.0 * math.pi / (p.blade_count * p.rotary_speed)
+    if dt > tau0 / 4.0:
+        raise ValueError(f"solver.dt = {dt!r} s: must resolve the blade-passing delay "
+                         f"2 pi / (N Omega0) = {tau0:.4g} s; allowed (0, {tau0 / 4:.4g}] s")
+    return dt
+
+
+def check_solver(solver: Solver) -> None:
+    """Raise ValueError naming the key for impossible solver settings."""
+    if not (isinstance(solver.dt, (int, float)) and solver.dt > 0) and solver.dt != "auto":
+        raise ValueError(f"solver.dt = {solver.dt!r}: must be a step > 0 s or \"auto\"")
+    if not solver.t_end > 0:
+        raise ValueError(f"solver.t_end = {solver.t_end!r}: must be > 0 s")
+    if not 0 <= solver.t_transient < solver.t_end:
+        raise ValueError(f"solver.t_transient = {solver.t_transient!r}: must be in "
+                         f"[0, t_end = {solver.t_end!r}) s")
+    if not 0 < solver.dt_safety <= 1:
+        raise ValueError(f"solver.dt_safety = {solver.dt_safety!r}: allowed (0, 1]")
+    if not 0 < solver.history_resolution <= 100:
+        raise ValueError(f"solver.history_resolution = {solver.history_resolution!r}: "
+                         "allowed (0, 100]")
+    if not 1 < solver.history_sectors <= 100:
+        raise ValueError(f"solver.history_sectors = {solver.history_sectors!r}: "
+                         "allowed (1, 100]")
+
+
+def run_record(p, dt: float, solver: Solver, output: Output) -> np.ndarray:
+    """The kernel's run record (a 1-element recarray of ``RUN_DTYPE``)."""
+    rec = np.zeros(1, RUN_DTYPE).view(np.recarray)
+    values = dict(
+        V0=p.feed_velocity, Omega0=p.rotary_speed, k0a=p.top_axial_stiffness,
+        c0a=p.top_axial_damping, k0t=p.top_torsional_stiffness, c0t=p.top_torsional_damping,
+        eps=p.intrinsic_specific_energy, sigma=p.contact_stress, a=p.bit_radius,
+        N=float(p.blade_count), zeta=p.cutter_inclination, wear=p.wear_flat_length,
+        mu=p.friction_coefficient, gamma=p.bit_geometry_factor, Fa=p.axial_impact_amplitude,
+        Ft=p.torsional_impact_amplitude, omega_impact=2.0 * math.pi * p.impact_frequency,
+        phase_a=p.axial_impact_phase, phase_t=p.torsional_impact_phase,
+        waveform=WAVEFORM_CODES[p.impact_waveform], law=LAW_CODES[p.bit_rock_law],
+        axial_imposed=MOTION_CODES[p.axial_motion],
+        torsional_imposed=MOTION_CODES[p.torsional_motion], dt=dt,
+        n_steps=math.ceil(solver.t_end / dt - 1e-9), stride=output.stride,
+        n_transient=math.ceil(solver.t_transient / dt - 1e-9),
+        stick_threshold=p.stick_threshold)
+    for key, val in values.items():
+        rec[key] = val
+    return rec
+
+
+def run_point(p, solver: Solver = Solver(), output: Output = Output()) -> RunResult:
+    """Simulate one parameter set; never raises for a run that goes non-finite (status)."""
+    check_solver(solver)
+    chain = build_chain(p)
+    dt = resolve_dt(p, chain, solver)
+    rec = run_record(p, dt, solver, output)
+    n = chain.n_nodes
+    y, (theta_ref, u_ref, du_dphi, t_ref, dt_dphi) = initial_state(p, chain)
+    dphi = solver.history_resolution * p.rotary_speed * dt
+    ring = math.ceil(solver.history_sectors * 2.0 * math.pi / p.blade_count / dphi) + 4
+    hist = np.zeros((4, ring))
+    meta = np.zeros(4)
+    history_init(hist, meta, dphi, y[3 * n - 1], theta_ref, u_ref, du_dphi, t_ref, dt_dphi)
+    n_steps = int(rec.n_steps[0])
+    n_out = n_steps // output.stride + 1 if output.stride > 0 else 0
+    traces = np.full((N_TRACES, n_out), np.nan)
+    summary = np.full(len(SUMMARY_NAMES), np.nan)
+    work = np.zeros((6, max(4 * n, n + N_DIAG)))
+    status = kernels.integrate(rec[0], chain_table(p, chain), y, hist, meta, work, traces,
+                               np.zeros(N_ACC), summary)
+    return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[3]), n)

@@ -1,0 +1,1 @@
+"""Physics-free numerical building blocks (njit): RK4 stages, delay history, accumulators."""

@@ -1,0 +1,1 @@
+"""Physical models as njit kernels: chain equations, bit-rock law, impact loads."""

@@ -1,0 +1,47 @@
+"""Flat-array layouts shared by the kernels: the run record, the chain table, the state vector.
+
+State vector ``y`` (length ``4 n`` for ``n`` nodes, bit last), four contiguous blocks::
+
+    y[0:n]    u      axial displacement, m, positive downward (from the unstretched string
+                     with the hook at 0 at t = 0)
+    y[n:2n]   v      axial velocity, m/s
+    y[2n:3n]  theta  angle, rad, positive in the drive direction
+    y[3n:4n]  omega  rotary speed, rad/s
+
+Chain table ``chain`` (float64, shape ``(N_CHAIN_ROWS, n)``), one row per property; element rows
+hold element ``i`` (joining nodes ``i`` and ``i + 1``) in column ``i`` and 0 in the last column.
+
+Run record ``p``: one element of a structured array of dtype :data:`RUN_DTYPE` (scalars only;
+named options are ints, see the ``*_CODES`` maps).
+"""
+import numpy as np
+
+ROW_INV_MASS, ROW_INV_INERTIA, ROW_K_AXIAL, ROW_K_TORSION, ROW_C_AXIAL, ROW_C_TORSION, \
+    ROW_WEIGHT, ROW_ZERO = range(8)  # ROW_WEIGHT: buoyed weight f_B m g [N]; ROW_ZERO: zeros
+N_CHAIN_ROWS = 8
+
+WAVEFORM_CODES = {"sine": 0, "rectified_sine": 1, "half_sine": 2}
+LAW_CODES = {"none": 0, "detournay": 1}
+MOTION_CODES = {"simulated": 0, "imposed": 1}
+
+RUN_DTYPE = np.dtype([
+    ("V0", "f8"), ("Omega0", "f8"),                     # top-drive feed m/s, speed rad/s
+    ("k0a", "f8"), ("c0a", "f8"), ("k0t", "f8"), ("c0t", "f8"),
+    ("eps", "f8"), ("sigma", "f8"), ("a", "f8"), ("N", "f8"),
+    ("zeta", "f8"), ("wear", "f8"), ("mu", "f8"), ("gamma", "f8"),
+    ("Fa", "f8"), ("Ft", "f8"), ("omega_impact", "f8"),  # N, N m, rad/s (2 pi f)
+    ("phase_a", "f8"), ("phase_t", "f8"),
+    ("waveform", "i8"), ("law", "i8"), ("axial_imposed", "i8"), ("torsional_imposed", "i8"),
+    ("dt", "f8"), ("n_steps", "i8"), ("stride", "i8"), ("n_transient", "i8"),
+    ("stick_threshold", "f8"),
+])
+
+# diagnostics written by every right-hand-side call (index into ``diag``)
+D_WOB, D_TOB, D_DOC, D_TAU, D_HOOK, D_SURFACE_TORQUE = range(6)
+N_DIAG = 6
+
+# traces recorded every ``stride`` steps (index into the trace array's first axis)
+TRACE_NAMES = ("time", "bit_axial_displacement", "bit_axial_velocity", "bit_axial_acceleration",
+               "bit_angle", "bit_rotary_speed", "weight_on_bit", "torque_on_bit", "depth_of_cut",
+               "delay", "hook_load", "surface_torque", "top_axial_velocity", "top_rotary_speed")
+N_TRACES = len(TRACE_NAMES)

@@ -1,0 +1,85 @@
+"""Equations of motion of the drill string (paper Eq. 1-5, 11-14): ``dy = f(t, y)`` in place.
+
+Axial (u positive downward), for node i with element forces ``F_i = k_i (u_{i+1} - u_i)
++ c_i (v_{i+1} - v_i)`` (tension positive):
+
+    m_0 a_0 = F_0 - [k0a (u_0 - V0 t) + c0a (v_0 - V0)] + f_B m_0 g        (top, Eq. 1)
+    m_i a_i = F_i - F_{i-1} + f_B m_i g                                   (Eq. 2)
+    m_b a_b = -F_{n-2} + Fa w(2 pi f t + phase_a) - W_b + f_B m_b g        (bit, Eq. 4)
+
+and the same for torsion with ``k0t (theta_0 - Omega0 t) + c0t (omega_0 - Omega0)`` at the top,
+``Ft w(...) - T_b`` at the bit and no weight. Our copy of the paper has two typos that are fixed
+here: its damping matrix C_a reads "c_1a + k_2a" (it is c_1a + c_2a), and its torque vector T_e
+uses c_a0 (it is c_0t).
+
+Depth of cut (Eq. 13-14): ``d = u_b(t) - u_b(t - tau)`` with ``theta_b(t) - theta_b(t - tau) =
+2 pi / N``, read from the angle-indexed history (``numerics.history``) at every call, RK4 stages
+included. ``tau`` itself is ``t - T(theta_b - 2 pi / N)``.
+"""
+import math
+
+from cpd_sweep.numerics.history import history_lookup
+from cpd_sweep.numerics.jit import njit
+from cpd_sweep.physics.bit_rock import bit_rock_force
+from cpd_sweep.physics.impact import waveform
+from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
+                                      ROW_C_AXIAL, ROW_C_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
+                                      ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, ROW_ZERO)
+
+
+@njit
+def chain_acceleration(x, xd, inv_m, k, c, load, top_load, bit_load, f, out):
+    """Accelerations of a spring-damper chain into ``out`` (two passes: element forces, then
+    node balances). ``load`` is the distributed load per node [N or N m]; ``top_load`` acts on
+    node 0 and ``bit_load`` on the last node; ``f`` is scratch of length >= n - 1."""
+    n = x.size
+    if n == 1:
+        out[0] = (top_load + bit_load + load[0]) * inv_m[0]
+        return
+    for i in range(n - 1):
+        f[i] = k[i] * (x[i + 1] - x[i]) + c[i] * (xd[i + 1] - xd[i])
+    out[0] = (f[0] + top_load + load[0]) * inv_m[0]
+    for i in range(1, n - 1):
+        out[i] = (f[i] - f[i - 1] + load[i]) * inv_m[i]
+    out[n - 1] = (bit_load - f[n - 2] + load[n - 1]) * inv_m[n - 1]
+
+
+@njit
+def rhs(t, y, dy, p, chain, hist, meta, f, diag):
+    """Right-hand side ``dy = f(t, y)`` (state layout in ``physics.layout``); writes the weight
+    and torque on bit, depth of cut, delay, hook load and surface torque into ``diag``."""
+    n = chain.shape[1]
+    b = n - 1
+    u, v, th, om = y[0:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:4 * n]
+    u_prev, t_prev = history_lookup(hist, meta, th[b] - 2.0 * math.pi / p.N)
+    doc = u[b] - u_prev
+    wob, tob = 0.0, 0.0
+    if p.law == 1:
+        wob, tob = bit_rock_force(doc, v[b], om[b], p.eps, p.sigma, p.a, p.N, p.zeta, p.wear,
+                                  p.mu, p.gamma)
+    hook = p.k0a * (u[0] - p.V0 * t) + p.c0a * (v[0] - p.V0)
+    surface_torque = p.k0t * (p.Omega0 * t - th[0]) + p.c0t * (p.Omega0 - om[0])
+    diag[D_WOB] = wob
+    diag[D_TOB] = tob
+    diag[D_DOC] = doc
+    diag[D_TAU] = t - t_prev
+    diag[D_HOOK] = hook
+    diag[D_SURFACE_TORQUE] = surface_torque
+
+    for i in range(n):
+        dy[i] = v[i]
+        dy[2 * n + i] = om[i]
+    acc_u, acc_th = dy[n:2 * n], dy[3 * n:4 * n]
+    if p.axial_imposed == 1:
+        acc_u[:] = 0.0
+    else:
+        fa = p.Fa * waveform(p.waveform, p.omega_impact * t + p.phase_a)
+        chain_acceleration(u, v, chain[ROW_INV_MASS], chain[ROW_K_AXIAL], chain[ROW_C_AXIAL],
+                           chain[ROW_WEIGHT], -hook, fa - wob, f, acc_u)
+    if p.torsional_imposed == 1:
+        acc_th[:] = 0.0
+    else:
+        ft = p.Ft * waveform(p.waveform, p.omega_impact * t + p.phase_t)
+        chain_acceleration(th, om, chain[ROW_INV_INERTIA], chain[ROW_K_TORSION],
+                           chain[ROW_C_TORSION], chain[ROW_ZERO], surface_torque, ft - tob, f,
+                           acc_th)

@@ -1,0 +1,85 @@
+"""RK4 stability limit of the linearised drill string, for ``dt = "auto"`` and for checking a
+given ``dt``.
+
+The linear part of each simulated channel is ``M x'' + C x' + K x = ...`` with the chain's
+element springs and dampers, the top-drive spring-damper at node 0 and, axially, the cutting
+stiffness ``eps a zeta N`` of the bit-rock law at the bit (``dW/du_b`` while cutting). Classical
+RK4 is stable for ``h lambda`` inside the region ``|1 + z + z^2/2 + z^3/6 + z^4/24| <= 1``; the
+limit is the smallest, over the eigenvalues of the first-order system, of the distance from
+the origin to that boundary along the eigenvalue's ray, divided by ``|lambda|``. Eigenvalues
+with a positive real part (physical instabilities such as the regenerative axial mode) and
+the zero eigenvalues of rigid-body motion cannot be made stable by any step and are skipped.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _tridiagonal(values_top, element_values, n):
+    mat = np.zeros((n, n))
+    for i, val in enumerate(element_values):
+        mat[i, i] += val
+        mat[i + 1, i + 1] += val
+        mat[i, i + 1] -= val
+        mat[i + 1, i] -= val
+    mat[0, 0] += values_top
+    return mat
+
+
+def channel_eigenvalues(inertia, stiffness, damping, top_k, top_c, bit_k=0.0):
+    """Eigenvalues [1/s] of one linear channel in first-order form."""
+    n = inertia.size
+    k_mat = _tridiagonal(top_k, stiffness, n)
+    c_mat = _tridiagonal(top_c, damping, n)
+    k_mat[-1, -1] += bit_k
+    a = np.zeros((2 * n, 2 * n))
+    a[:n, n:] = np.eye(n)
+    a[n:, :n] = -k_mat / inertia[:, None]
+    a[n:, n:] = -c_mat / inertia[:, None]
+    return np.linalg.eigvals(a)
+
+
+def _rk4_amplification(z):
+    return np.abs(1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24)
+
+
+def rk4_radius(direction: np.ndarray) -> np.ndarray:
+    """Distance from 0 to the RK4 stability boundary along unit complex ``direction``s."""
+    r = np.linspace(0.0, 3.0, 3001)[1:]
+    inside = _rk4_amplification(r[:, None] * direction[None, :]) <= 1.0 + 1e-12
+    first_out = np.where(inside.all(axis=0), r.size, np.argmin(inside, axis=0))
+    lo = np.where(first_out > 0, r[np.maximum(first_out - 1, 0)], 0.0)
+    hi = r[np.minimum(first_out, r.size - 1)]
+    for _ in range(40):  # bisect the last bracket
+        mid = 0.5 * (lo + hi)
+        ok = _rk4_amplification(mid * direction) <= 1.0 + 1e-12
+        lo = np.where(ok, mid, lo)
+        hi = np.where(ok, hi, mid)
+    return lo
+
+
+def rk4_step_limit(eigenvalues: np.ndarray) -> float:
+    """Largest stable RK4 step [s] for the given eigenvalues (inf if none restricts it)."""
+    lam = np.asarray(eigenvalues)
+    scale = np.abs(lam)
+    keep = (lam.real <= 0.0) & (scale > 1e-9 * max(scale.max(initial=0.0), 1e-300))
+    if not keep.any():
+        return float("inf")
+    lam = lam[keep]
+    return float(np.min(rk4_radius(lam / np.abs(lam)) / np.abs(lam)))
+
+
+def stability_limit(p, chain) -> float:
+    """RK4 step limit [s] of the run's linearised simulated channels (chain, bit, top)."""
+    limits = [float("inf")]
+    if p.axial_motion == "simulated":
+        k_cut = (p.intrinsic_specific_energy * p.bit_radius * p.cutter_inclination
+                 * p.blade_count) if p.bit_rock_law == "detournay" else 0.0
+        limits.append(rk4_step_limit(channel_eigenvalues(
+            chain.mass, chain.axial_stiffness, chain.axial_damping, p.top_axial_stiffness,
+            p.top_axial_damping, k_cut)))
+    if p.torsional_motion == "simulated":
+        limits.append(rk4_step_limit(channel_eigenvalues(
+            chain.inertia, chain.torsional_stiffness, chain.torsional_damping,
+            p.top_torsional_stiffness, p.top_torsional_damping)))
+    return min(limits)

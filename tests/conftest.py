@@ -1,0 +1,41 @@
+import math
+
+import numpy as np
+import pytest
+
+from cpd_sweep.params import make_params
+
+G0 = 9.81
+
+
+@pytest.fixture
+def soft():
+    """Soft-rock parameters (the preset's values), no impacts."""
+    return make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6})
+
+
+def pipe_section_integrals(p):
+    """(mass [kg], polar inertia [kg m2]) of the pipe + collar sections, from closed forms."""
+    mass = inertia = 0.0
+    for length, od, idia in ((p.pipe_length, p.pipe_outer_diameter, p.pipe_inner_diameter),
+                             (p.collar_length, p.collar_outer_diameter, p.collar_inner_diameter)):
+        mass += p.steel_density * math.pi / 4 * (od ** 2 - idia ** 2) * length
+        inertia += p.steel_density * math.pi / 32 * (od ** 4 - idia ** 4) * length
+    return mass, inertia
+
+
+def steady_law(p):
+    """Independent hand calculation of the steady depth of cut, WOB and TOB (Eq. 10)."""
+    d = p.feed_velocity * 2 * math.pi / (p.blade_count * p.rotary_speed)
+    a, n = p.bit_radius, p.blade_count
+    wob = p.intrinsic_specific_energy * a * p.cutter_inclination * n * d \
+        + p.contact_stress * a * p.wear_flat_length
+    tob = 0.5 * p.intrinsic_specific_energy * a ** 2 * n * d \
+        + 0.5 * p.friction_coefficient * p.bit_geometry_factor * a ** 2 * p.contact_stress \
+        * p.wear_flat_length
+    return d, wob, tob
+
+
+def trace(result, name):
+    from cpd_sweep.physics.layout import TRACE_NAMES
+    return result.traces[TRACE_NAMES.index(name)]

@@ -1,0 +1,94 @@
+"""Case file -> NetCDF, end to end: labels, units, provenance, atomic replacement, the CLI."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from cpd_sweep.run import run_case
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = """
+[case]
+name = "tiny"
+description = "hard rock CPD, a short run"
+preset = "hard"
+[params]
+axial_impact_amplitude = 5e3
+torsional_impact_amplitude = 1000.0
+[solver]
+dt = 2e-4
+t_end = 0.5
+t_transient = 0.1
+[output]
+stride = 5
+"""
+
+
+def test_netcdf_round_trip(tmp_path):
+    case = tmp_path / "tiny.toml"
+    case.write_text(TINY)
+    ds = run_case(case, tmp_path / "tiny.nc")
+    back = xr.open_dataset(tmp_path / "tiny.nc")
+    assert back.sizes["time"] == 2500 // 5 + 1
+    for name in ("bit_axial_velocity", "bit_rotary_speed", "weight_on_bit", "hook_load",
+                 "surface_torque", "depth_of_cut", "Sa", "S1"):
+        assert back[name].attrs["units"] and back[name].attrs["long_name"]
+    assert back["bit_rotary_speed"].attrs["units"] == "rad s-1"
+    assert back["status"].dtype == np.int8 and int(back["status"]) == 0
+    assert back["status"].attrs["flag_meanings"] == "ok non_finite"
+    assert back.attrs["case_toml"] == TINY
+    assert back.attrs["Conventions"] == "CF-1.10"
+    assert "numba=" in back.attrs["package_versions"]
+    np.testing.assert_array_equal(back["bit_rotary_speed"].values, ds["bit_rotary_speed"].values)
+
+
+def test_failed_run_leaves_the_existing_file_alone(tmp_path, monkeypatch):
+    target = tmp_path / "out.nc"
+    target.write_bytes(b"precious")
+    case = tmp_path / "tiny.toml"
+    case.write_text(TINY)
+
+    def broken(self, path, **kw):  # the writer dies half-way through the file
+        Path(path).write_bytes(b"half")
+        raise OSError("disk full")
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    with pytest.raises(OSError):
+        run_case(case, target)
+    assert target.read_bytes() == b"precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc", "tiny.toml"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.replace("t_end = 0.5", "t_end = 0.05"))  # t_transient >= t_end
+    with pytest.raises(ValueError, match="solver.t_transient"):
+        run_case(bad, target)
+    assert target.read_bytes() == b"precious"
+
+
+def test_cli_end_to_end(tmp_path):
+    case = tmp_path / "tiny.toml"
+    case.write_text(TINY)
+    out = tmp_path / "res" / "tiny.nc"
+    proc = subprocess.run([sys.executable, "-m", "cpd_sweep", "run", str(case), "-o", str(out)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "status ok" in proc.stderr
+    assert xr.open_dataset(out).sizes["time"] == 501
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.replace("blade_count", "x").replace("[params]", "[params]\nblade_cnt = 4"))
+    proc = subprocess.run([sys.executable, "-m", "cpd_sweep", "run", str(bad)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2 and "params.blade_cnt" in proc.stderr
+    assert "did you mean 'blade_count'" in proc.stderr
+
+
+@pytest.mark.parametrize("name", ["soft_none", "soft_cpd", "hard_none", "hard_cpd"])
+def test_shipped_case_files_are_valid(name):
+    from cpd_sweep.config import load_case
+    case = load_case(ROOT / "sweeps" / f"{name}.toml")
+    assert case.name == name
+    cpd = name.endswith("cpd")
+    assert (case.params.axial_impact_amplitude, case.params.torsional_impact_amplitude) == \
+        ((5e3, 1000.0) if cpd else (0.0, 0.0))
+    assert case.params.intrinsic_specific_energy == (50e6 if name.startswith("soft") else 120e6)

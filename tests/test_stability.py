@@ -1,0 +1,42 @@
+"""The RK4 stability limit against the closed form for an undamped chain, and in the time domain."""
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+
+from cpd_sweep.chain import build_chain
+from cpd_sweep.model import Output, Solver, run_point
+from cpd_sweep.params import make_params
+from cpd_sweep.stability import rk4_radius, stability_limit
+
+
+def test_rk4_region_on_the_axes():
+    # |R(iy)| <= 1 up to y = 2 sqrt(2); on the negative real axis up to about 2.7853
+    r = rk4_radius(np.array([1j, -1.0 + 0j]))
+    assert r[0] == pytest.approx(2 * math.sqrt(2), rel=1e-9)
+    assert r[1] == pytest.approx(2.785293563405282, rel=1e-9)
+
+
+def test_undamped_chain_limit_is_2sqrt2_over_omega_max():
+    p = make_params({"rayleigh_alpha": 0.0, "rayleigh_beta": 0.0, "top_axial_damping": 0.0,
+                     "top_torsional_damping": 0.0, "bit_rock_law": "none"})
+    chain = build_chain(p)
+    omega_max = 0.0
+    for mass, stiff, k_top in ((chain.mass, chain.axial_stiffness, p.top_axial_stiffness),
+                               (chain.inertia, chain.torsional_stiffness,
+                                p.top_torsional_stiffness)):
+        n = mass.size
+        k = np.zeros((n, n))
+        for i, val in enumerate(stiff):
+            k[i:i + 2, i:i + 2] += val * np.array([[1, -1], [-1, 1]])
+        k[0, 0] += k_top
+        omega_max = max(omega_max, math.sqrt(eigh(k, np.diag(mass), eigvals_only=True)[-1]))
+    assert stability_limit(p, chain) == pytest.approx(2 * math.sqrt(2) / omega_max, rel=1e-6)
+
+
+def test_auto_dt_is_below_the_limit_and_runs_stably():
+    p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6})
+    r = run_point(p, Solver(dt="auto", t_end=2.0), Output(stride=0))
+    assert r.dt <= 0.5 * stability_limit(p, build_chain(p)) * (1 + 1e-12)
+    assert r.status == 0 and np.all(np.isfinite(r.summary[:4]))
