@@ -12,11 +12,11 @@ import numpy as np
 
 from cpd_sweep.numerics.accumulate import acc_finalize, acc_reset, acc_update
 from cpd_sweep.numerics.history import history_record
-from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.jit import njit, njit_loop
 from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       N_DIAG)
-from cpd_sweep.physics.rhs import rhs
+from cpd_sweep.physics.rhs import chain_rows, rhs, state_views
 
 STATUS_OK, STATUS_NON_FINITE = 0, 1
 
@@ -40,7 +40,7 @@ def _record(trace, col, t, y, k1, diag, n):
     trace[13, col] = y[3 * n]
 
 
-@njit
+@njit_loop
 def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     """Integrate one run in place; return a status code.
 
@@ -61,6 +61,11 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     k1, k2, k3, k4, stage = work[0], work[1], work[2], work[3], work[4]
     f = work[5, :n]
     diag = work[5, n:n + N_DIAG]
+    # views made once: the step loop must create none (each costs reference counting)
+    rows = chain_rows(chain)
+    y_v, stage_v = state_views(y, n), state_views(stage, n)
+    k1_v, k2_v, k3_v, k4_v = (state_views(k1, n), state_views(k2, n), state_views(k3, n),
+                              state_views(k4, n))
     dt = p.dt
     n_out = trace.shape[1]
     col = 0
@@ -68,7 +73,7 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     acc_reset(acc)
     for step in range(p.n_steps + 1):
         t = step * dt
-        rhs(t, y, k1, p, chain, hist, meta, f, diag)
+        rhs(t, y_v, k1_v, p, rows, hist, meta, f, diag)
         if p.stride > 0 and step % p.stride == 0 and col < n_out:
             _record(trace, col, t, y, k1, diag, n)
             col += 1
@@ -78,11 +83,11 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
             acc_update(acc, t, k1[n + b], y[n + b], y[3 * n + b], y[b], diag[D_WOB],
                        diag[D_TOB], p.Omega0, p.stick_threshold)
         rk4_stage(stage, y, 0.5 * dt, k1)
-        rhs(t + 0.5 * dt, stage, k2, p, chain, hist, meta, f, diag)
+        rhs(t + 0.5 * dt, stage_v, k2_v, p, rows, hist, meta, f, diag)
         rk4_stage(stage, y, 0.5 * dt, k2)
-        rhs(t + 0.5 * dt, stage, k3, p, chain, hist, meta, f, diag)
+        rhs(t + 0.5 * dt, stage_v, k3_v, p, rows, hist, meta, f, diag)
         rk4_stage(stage, y, dt, k3)
-        rhs(t + dt, stage, k4, p, chain, hist, meta, f, diag)
+        rhs(t + dt, stage_v, k4_v, p, rows, hist, meta, f, diag)
         th0, om0, u0, v0 = y[2 * n + b], y[3 * n + b], y[b], y[n + b]
         rk4_combine(y, dt, k1, k2, k3, k4)
         if not (math.isfinite(y[b]) and math.isfinite(y[3 * n + b])

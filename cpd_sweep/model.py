@@ -14,7 +14,7 @@ from cpd_sweep import kernels
 from cpd_sweep.chain import Chain, buoyancy_factor, build_chain
 from cpd_sweep.metrics import SUMMARY_NAMES
 from cpd_sweep.numerics.accumulate import N_ACC
-from cpd_sweep.numerics.history import history_init
+from cpd_sweep.numerics.history import history_init, ring_size
 from cpd_sweep.physics.bit_rock import bit_rock_force
 from cpd_sweep.physics.layout import (LAW_CODES, MOTION_CODES, N_CHAIN_ROWS, N_DIAG, N_TRACES,
                                       ROW_C_AXIAL, ROW_C_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
@@ -222,8 +222,7 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output()) -> RunRes
     n = chain.n_nodes
     y, (theta_ref, u_ref, du_dphi, t_ref, dt_dphi) = initial_state(p, chain)
     dphi = solver.history_resolution * p.rotary_speed * dt
-    ring = math.ceil(solver.history_sectors * 2.0 * math.pi / p.blade_count / dphi) + 4
-    hist = np.zeros((4, ring))
+    hist = np.zeros((4, ring_size(solver.history_sectors * 2.0 * math.pi / p.blade_count, dphi)))
     meta = np.zeros(4)
     history_init(hist, meta, dphi, y[3 * n - 1], theta_ref, u_ref, du_dphi, t_ref, dt_dphi)
     n_steps = int(rec.n_steps[0])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cpd_sweep.numerics.history import (M_OUT_OF_RANGE, hermite_root, history_init,
-                                        history_lookup, history_record)
+                                        history_lookup, history_record, ring_size)
 
 SECTOR = 2 * math.pi / 5
 
@@ -17,8 +17,7 @@ def drive(theta, u, t_grid, ring_sectors=2.0, dphi=None):
     th0, om0 = theta(t_grid[0])
     u0, v0 = u(t_grid[0])
     dphi = dphi or om0 * h
-    m = math.ceil(ring_sectors * SECTOR / dphi) + 4
-    hist, meta = np.zeros((4, m)), np.zeros(4)
+    hist, meta = np.zeros((4, ring_size(ring_sectors * SECTOR, dphi))), np.zeros(4)
     # initial history: steady motion at the initial speeds before t0
     history_init(hist, meta, dphi, th0, th0, u0, v0 / om0, t_grid[0], 1.0 / om0)
     for ta, tb in zip(t_grid[:-1], t_grid[1:]):

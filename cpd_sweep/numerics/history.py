@@ -20,11 +20,12 @@ front crept past a grid angle at nearly zero speed) the cell falls back to linea
 (Fritsch-Carlson bound); smooth data never trigger it. A query outside the stored range is
 clamped to the nearest end and counted in ``meta[M_OUT_OF_RANGE]``.
 
-Arrays: ``hist`` float64 ``(4, M)``, rows ``H_U, H_DU, H_T, H_DT``; ``meta`` float64 ``(4,)``.
+Arrays: ``hist`` float64 ``(4, M)`` with ``M`` a power of two (the ring index is ``j & (M - 1)``,
+which is also right for negative ``j``), rows ``H_U, H_DU, H_T, H_DT``; ``meta`` float64 ``(4,)``.
 """
 import math
 
-from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.jit import njit, njit_inline
 
 H_U, H_DU, H_T, H_DT = range(4)
 M_FRONT, M_J_FRONT, M_DPHI, M_OUT_OF_RANGE = range(4)
@@ -48,22 +49,30 @@ def hermite_root(x0, dx0, x1, dx1, h, target):
     Newton's method safeguarded by bisection, so it converges even where ``x`` is not monotone.
     """
     lo, hi = 0.0, 1.0
+    tol = 4e-16 * (abs(x0) + abs(x1) + abs(target))  # round-off level of x itself
     s = (target - x0) / (x1 - x0)
     for _ in range(60):
         x, dxds = hermite(x0, dx0, x1, dx1, h, s)
         f = x - target
+        if abs(f) <= tol:
+            return s
         if f < 0.0:
             lo = s
         else:
             hi = s
-        step = f / dxds if dxds > 0.0 else 2.0  # 2.0: force bisection
-        s_new = s - step
-        if not (lo < s_new < hi):
+        s_new = s - f / dxds if dxds > 0.0 else -1.0
+        if not (lo <= s_new <= hi):  # Newton left the bracket: bisect instead
             s_new = 0.5 * (lo + hi)
-        if abs(s_new - s) <= 1e-15:
-            return s_new
+        if s_new == s:
+            return s
         s = s_new
     return s
+
+
+def ring_size(span: float, dphi: float) -> int:
+    """Smallest power of two of grid points covering ``span`` radians at spacing ``dphi``."""
+    need = math.ceil(span / dphi) + 4
+    return 1 << (need - 1).bit_length()
 
 
 @njit
@@ -71,9 +80,11 @@ def history_init(hist, meta, dphi, theta_front, theta_ref, u_ref, du_dphi, t_ref
     """Fill the ring with a linear initial history ``U = u_ref + du_dphi (phi - theta_ref)``,
     ``T = t_ref + dt_dphi (phi - theta_ref)`` for every grid angle up to ``theta_front``."""
     m = hist.shape[1]
+    if m & (m - 1) != 0:
+        raise ValueError("history ring size must be a power of two (see ring_size)")
     j_front = math.floor(theta_front / dphi)
     for j in range(j_front - m + 1, j_front + 1):
-        k = j % m
+        k = j & (m - 1)
         dp = j * dphi - theta_ref
         hist[H_U, k] = u_ref + du_dphi * dp
         hist[H_DU, k] = du_dphi
@@ -85,7 +96,7 @@ def history_init(hist, meta, dphi, theta_front, theta_ref, u_ref, du_dphi, t_ref
     meta[M_OUT_OF_RANGE] = 0.0
 
 
-@njit
+@njit_inline
 def history_record(hist, meta, t0, h, th0, om0, u0, v0, th1, om1, u1, v1):
     """Record the grid angles that the front passes during the step ``[t0, t0 + h]``."""
     if th1 <= meta[M_FRONT]:
@@ -97,7 +108,7 @@ def history_record(hist, meta, t0, h, th0, om0, u0, v0, th1, om1, u1, v1):
         s = hermite_root(th0, om0, th1, om1, h, j * dphi)
         _, dth_ds = hermite(th0, om0, th1, om1, h, s)
         u, du_ds = hermite(u0, v0, u1, v1, h, s)
-        k = j % m
+        k = j & (m - 1)
         hist[H_U, k] = u
         hist[H_T, k] = t0 + s * h
         if dth_ds > 0.0:
@@ -120,7 +131,7 @@ def _cell(y0, dy0, y1, dy1, dphi, s):
     return y
 
 
-@njit
+@njit_inline
 def history_lookup(hist, meta, theta):
     """``(U(theta), T(theta))``: position and time at which the front passed ``theta``."""
     m = hist.shape[1]
@@ -135,8 +146,8 @@ def history_lookup(hist, meta, theta):
     elif j + 1 > j_front:
         j, s = j_front - 1, 1.0
         meta[M_OUT_OF_RANGE] += 1.0
-    k0 = j % m
-    k1 = (j + 1) % m
+    k0 = j & (m - 1)
+    k1 = (j + 1) & (m - 1)
     u = _cell(hist[H_U, k0], hist[H_DU, k0], hist[H_U, k1], hist[H_DU, k1], dphi, s)
     t = _cell(hist[H_T, k0], hist[H_DT, k0], hist[H_T, k1], hist[H_DT, k1], dphi, s)
     return u, t

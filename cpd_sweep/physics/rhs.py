@@ -19,7 +19,7 @@ included. ``tau`` itself is ``t - T(theta_b - 2 pi / N)``.
 import math
 
 from cpd_sweep.numerics.history import history_lookup
-from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.jit import njit, njit_inline
 from cpd_sweep.physics.bit_rock import bit_rock_force
 from cpd_sweep.physics.impact import waveform
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
@@ -27,7 +27,7 @@ from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_
                                       ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, ROW_ZERO)
 
 
-@njit
+@njit_inline
 def chain_acceleration(x, xd, inv_m, k, c, load, top_load, bit_load, f, out):
     """Accelerations of a spring-damper chain into ``out`` (two passes: element forces, then
     node balances). ``load`` is the distributed load per node [N or N m]; ``top_load`` acts on
@@ -44,13 +44,31 @@ def chain_acceleration(x, xd, inv_m, k, c, load, top_load, bit_load, f, out):
     out[n - 1] = (bit_load - f[n - 2] + load[n - 1]) * inv_m[n - 1]
 
 
-@njit
-def rhs(t, y, dy, p, chain, hist, meta, f, diag):
-    """Right-hand side ``dy = f(t, y)`` (state layout in ``physics.layout``); writes the weight
-    and torque on bit, depth of cut, delay, hook load and surface torque into ``diag``."""
-    n = chain.shape[1]
+@njit_inline
+def state_views(y, n):
+    """The four blocks ``(u, v, theta, omega)`` of a state (or derivative) vector as views.
+
+    Made once per run, outside the step loop: slicing inside the loop costs reference counting
+    on every call."""
+    return y[0:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:4 * n]
+
+
+@njit_inline
+def chain_rows(chain):
+    """The rows of the chain table as a tuple of views (see ``layout.ROW_*``)."""
+    return (chain[ROW_INV_MASS], chain[ROW_INV_INERTIA], chain[ROW_K_AXIAL], chain[ROW_K_TORSION],
+            chain[ROW_C_AXIAL], chain[ROW_C_TORSION], chain[ROW_WEIGHT], chain[ROW_ZERO])
+
+
+@njit_inline
+def rhs(t, x, dx, p, rows, hist, meta, f, diag):
+    """Right-hand side ``dx = f(t, x)``: ``x`` and ``dx`` are :func:`state_views` tuples and
+    ``rows`` is :func:`chain_rows`; writes the weight and torque on bit, depth of cut, delay,
+    hook load and surface torque into ``diag``."""
+    u, v, th, om = x
+    du, dv, dth, dom = dx
+    n = u.size
     b = n - 1
-    u, v, th, om = y[0:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:4 * n]
     u_prev, t_prev = history_lookup(hist, meta, th[b] - 2.0 * math.pi / p.N)
     doc = u[b] - u_prev
     wob, tob = 0.0, 0.0
@@ -67,19 +85,19 @@ def rhs(t, y, dy, p, chain, hist, meta, f, diag):
     diag[D_SURFACE_TORQUE] = surface_torque
 
     for i in range(n):
-        dy[i] = v[i]
-        dy[2 * n + i] = om[i]
-    acc_u, acc_th = dy[n:2 * n], dy[3 * n:4 * n]
+        du[i] = v[i]
+        dth[i] = om[i]
     if p.axial_imposed == 1:
-        acc_u[:] = 0.0
+        for i in range(n):
+            dv[i] = 0.0
     else:
         fa = p.Fa * waveform(p.waveform, p.omega_impact * t + p.phase_a)
-        chain_acceleration(u, v, chain[ROW_INV_MASS], chain[ROW_K_AXIAL], chain[ROW_C_AXIAL],
-                           chain[ROW_WEIGHT], -hook, fa - wob, f, acc_u)
+        chain_acceleration(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
+                           rows[ROW_WEIGHT], -hook, fa - wob, f, dv)
     if p.torsional_imposed == 1:
-        acc_th[:] = 0.0
+        for i in range(n):
+            dom[i] = 0.0
     else:
         ft = p.Ft * waveform(p.waveform, p.omega_impact * t + p.phase_t)
-        chain_acceleration(th, om, chain[ROW_INV_INERTIA], chain[ROW_K_TORSION],
-                           chain[ROW_C_TORSION], chain[ROW_ZERO], surface_torque, ft - tob, f,
-                           acc_th)
+        chain_acceleration(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION],
+                           rows[ROW_C_TORSION], rows[ROW_ZERO], surface_torque, ft - tob, f, dom)
