@@ -12,6 +12,8 @@ A case file (one run)::
 
     [solver]                   # dt (s or "auto"), t_end, t_transient, dt_safety, ...
     [output]                   # stride
+    [severity]                 # optional: a grading table shaped like
+                               # cpd_sweep/data/severity_table.toml's [severity]
 
 Merge order: schema defaults <- preset <- ``[params]``. Every unknown key, wrong type or
 out-of-range value raises ``ValueError`` naming the key path, before anything is compiled or run.
@@ -24,6 +26,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from cpd_sweep.grading import SeverityTable, load_table
 from cpd_sweep.model import Output, Solver, check_solver
 from cpd_sweep.params import Params, make_params, suggest
 
@@ -39,6 +42,7 @@ class Case:
     solver: Solver
     output: Output
     text: str
+    severity: SeverityTable | None = None  # None: the shipped default table
 
 
 def list_presets() -> list[str]:
@@ -106,14 +110,15 @@ def parse_case(text: str) -> Case:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"not valid TOML: {exc}") from None
-    _check_keys(doc, ["case", "params", "solver", "output"], "")
+    _check_keys(doc, ["case", "params", "solver", "output", "severity"], "")
     head = doc.get("case", {})
     _check_keys(head, ["name", "description", "preset"], "case.")
     preset = head.get("preset")
     return Case(name=str(head.get("name", "case")), description=str(head.get("description", "")),
                 preset=preset, params=merged_params(preset, doc.get("params", {})),
                 solver=make_solver(doc.get("solver", {})),
-                output=make_output(doc.get("output", {})), text=text)
+                output=make_output(doc.get("output", {})), text=text,
+                severity=load_table({"severity": doc["severity"]}) if "severity" in doc else None)
 
 
 def load_case(path: str | Path) -> Case:

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from cpd_sweep.metrics import SUMMARY_VARS
+from cpd_sweep.grading import GRADE_VARS, grade, load_table
+from cpd_sweep.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model import Status
 from cpd_sweep.outputs import TRACE_VARS
 
@@ -57,8 +58,10 @@ def provenance_attrs() -> dict:
 
 
 def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
-                case_text: str = "") -> xr.Dataset:
-    """One run as a Dataset: traces over ``time``, summaries as 0-d variables, ``status``."""
+                case_text: str = "", severity=None) -> xr.Dataset:
+    """One run as a Dataset: traces over ``time``, summaries and their severity grades (from
+    ``severity``, a ``grading.SeverityTable``; default the shipped reconstruction) as 0-d
+    variables, and ``status``."""
     time = result.traces[0]
     data = {}
     for i, var in enumerate(TRACE_VARS[1:], start=1):
@@ -67,6 +70,13 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
     for i, var in enumerate(SUMMARY_VARS):
         data[var.name] = ((), result.summary[i], {"units": var.units, "long_name": var.long_name,
                                                   "window": f"t >= {solver.t_transient} s"})
+    table = severity or load_table()
+    grades = grade(dict(zip(SUMMARY_NAMES, result.summary)), table)
+    for var in GRADE_VARS:
+        value = grades[var.name]
+        value = np.int8(value) if var.name.endswith("_level") else str(value)
+        data[var.name] = ((), value, {"units": var.units, "long_name": var.long_name}
+                          if var.units else {"long_name": var.long_name})
     data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
     ds = xr.Dataset(data, coords={"time": ("time", time, {"units": "s", "long_name": "time",
                                                             "standard_name": "time"})})
@@ -83,5 +93,6 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
         "dt": result.dt,
         "n_nodes": result.n_nodes,
         "history_out_of_range": result.history_out_of_range,
+        "severity_table": table.description,
     })
     return ds

@@ -3,11 +3,10 @@ streaming summaries, all in one njit kernel (the only module that imports both p
 numerics).
 
 Status codes returned by :func:`integrate` (mirrored by ``model.Status``):
-0 ``ok``; 1 ``non_finite`` (the state became NaN or infinite; the run stopped there, remaining
+0 ``ok``; 1 ``non_finite`` (the bit state became NaN, infinite or larger than ``BLOW_UP``; the
+run stopped there, remaining
 trace samples are NaN, summaries are NaN).
 """
-import math
-
 import numpy as np
 
 from cpd_sweep.numerics.accumulate import acc_finalize, acc_reset, acc_update
@@ -19,6 +18,9 @@ from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_
 from cpd_sweep.physics.rhs import chain_rows, rhs, state_views
 
 STATUS_OK, STATUS_NON_FINITE = 0, 1
+# A bit state beyond this magnitude (SI) counts as non-finite: the run has diverged, and the
+# history's angle-grid index (angle / dphi, an integer held in float64) would lose exactness.
+BLOW_UP = 1e12
 
 
 @njit
@@ -54,7 +56,7 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         forces, then diagnostics)
     trace : (N_TRACES, n_out) float64, filled every ``stride`` steps from step 0 (n_out may be 0)
     acc : (N_ACC,) float64 accumulator scratch; summary : (N_SUMMARY,) float64 output
-    Window for the summaries: steps ``n_transient <= step < n_steps``.
+    Window for the summaries: every step ``n_transient <= step <= n_steps`` (both ends).
     """
     n = chain.shape[1]
     b = n - 1
@@ -77,11 +79,11 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         if p.stride > 0 and step % p.stride == 0 and col < n_out:
             _record(trace, col, t, y, k1, diag, n)
             col += 1
-        if step == p.n_steps:
-            break
         if step >= p.n_transient:
             acc_update(acc, t, k1[n + b], y[n + b], y[3 * n + b], y[b], diag[D_WOB],
                        diag[D_TOB], p.Omega0, p.stick_threshold)
+        if step == p.n_steps:
+            break
         rk4_stage(stage, y, 0.5 * dt, k1)
         rhs(t + 0.5 * dt, stage_v, k2_v, p, rows, hist, meta, f, diag)
         rk4_stage(stage, y, 0.5 * dt, k2)
@@ -90,8 +92,8 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         rhs(t + dt, stage_v, k4_v, p, rows, hist, meta, f, diag)
         th0, om0, u0, v0 = y[2 * n + b], y[3 * n + b], y[b], y[n + b]
         rk4_combine(y, dt, k1, k2, k3, k4)
-        if not (math.isfinite(y[b]) and math.isfinite(y[3 * n + b])
-                and math.isfinite(y[n + b]) and math.isfinite(y[2 * n + b])):
+        if not (abs(y[b]) < BLOW_UP and abs(y[n + b]) < BLOW_UP
+                and abs(y[2 * n + b]) < BLOW_UP and abs(y[3 * n + b]) < BLOW_UP):
             status = STATUS_NON_FINITE
             break
         history_record(hist, meta, t, dt, th0, om0, u0, v0, y[2 * n + b], y[3 * n + b], y[b],

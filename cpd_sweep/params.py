@@ -87,10 +87,12 @@ SCHEMA: tuple[Field, ...] = (
       source="2-13/16 in bore (assumed)"),
     F("element_length", "m", 25.0, "target lumped-element length", 0.01, 1e4, True,
       source="paper Sec. 3 (25 m)"),
-    F("bit_mass", "kg", 100.0, "bit mass m_b (the extra node)", 0.0, 1e5, True,
-      source="assumed: a physical 8.5 in PDC bit"),
-    F("bit_inertia", "kg m2", 0.6, "bit rotational inertia j_b", 0.0, 1e4, True,
-      source="assumed: a physical 8.5 in PDC bit"),
+    F("bit_mass", "kg", 3416.0, "bit-node mass m_b (the extra node)", 0.0, 1e5, True,
+      source="assumed: one 25 m element of the 6.5 in collar, i.e. the bit node lumps the "
+             "bit with the collar above it (a physical 100 kg bit gives Sa 21x the paper's "
+             "0.079 g in soft-rock CPD and needs dt <= 5e-5 s; see docs/model.md)"),
+    F("bit_inertia", "kg m2", 13.8, "bit-node rotational inertia j_b", 0.0, 1e4, True,
+      source="assumed: one 25 m element of the 6.5 in collar (see bit_mass)"),
     # --- bit-rock law (Detournay-Defourny, Eq. 8-12) ---
     F("intrinsic_specific_energy", "Pa", 120e6, "rock intrinsic specific energy epsilon", 0.0,
       1e10, True, source="paper Sec. 4.1.2 (hard rock 120 MPa)"),

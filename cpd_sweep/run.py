@@ -18,7 +18,7 @@ from cpd_sweep.params import Params, make_params
 
 def simulate(params: Params | dict | None = None, solver: Solver | None = None,
              output: Output | None = None, *, title: str = "cpd_sweep run",
-             case_text: str = "") -> xr.Dataset:
+             case_text: str = "", severity=None) -> xr.Dataset:
     """Simulate one parameter set and return a labelled Dataset.
 
     Parameters
@@ -26,18 +26,21 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
     params : Params, or a dict of overrides of the defaults (SI units; see ``params.SCHEMA``)
     solver : Solver (dt [s] or "auto", t_end [s], t_transient [s], ...); default ``Solver()``
     output : Output (trace stride); default ``Output()``
+    severity : grading.SeverityTable for the levels and bands; default the shipped table
 
     Returns
     -------
     xarray.Dataset with bit and top traces over ``time`` [s], 0-d summary metrics over the
-    window ``t >= t_transient`` and a ``status`` flag (0 ok, 1 non_finite).
+    window ``t >= t_transient``, their severity levels and bands, and a ``status`` flag
+    (0 ok, 1 non_finite).
     """
     if not isinstance(params, Params):
         params = make_params(params)
     solver = solver or Solver()
     output = output or Output()
     result = run_point(params, solver, output)
-    return run_dataset(result, params, solver, output, title=title, case_text=case_text)
+    return run_dataset(result, params, solver, output, title=title, case_text=case_text,
+                       severity=severity)
 
 
 def run_case(case: Case | str | Path, out_path: str | Path) -> xr.Dataset:
@@ -45,6 +48,7 @@ def run_case(case: Case | str | Path, out_path: str | Path) -> xr.Dataset:
     if not isinstance(case, Case):
         case = load_case(case)
     ds = simulate(case.params, case.solver, case.output,
-                  title=f"{case.name}: {case.description}".rstrip(": "), case_text=case.text)
+                  title=f"{case.name}: {case.description}".rstrip(": "), case_text=case.text,
+                  severity=case.severity)
     write_netcdf(ds, out_path)
     return ds

@@ -60,8 +60,12 @@ def rk4_radius(direction: np.ndarray) -> np.ndarray:
 
 def rk4_step_limit(eigenvalues: np.ndarray) -> float:
     """Largest stable RK4 step [s] for the given eigenvalues (inf if none restricts it)."""
-    lam = np.asarray(eigenvalues)
+    lam = np.asarray(eigenvalues, dtype=complex)
     scale = np.abs(lam)
+    # an undamped mode's eigenvalue comes out of eig with a real part of round-off size and
+    # either sign: put it on the imaginary axis instead of skipping it as "unstable"
+    on_axis = np.abs(lam.real) <= 1e-9 * scale
+    lam = np.where(on_axis, 1j * lam.imag, lam)
     keep = (lam.real <= 0.0) & (scale > 1e-9 * max(scale.max(initial=0.0), 1e-300))
     if not keep.any():
         return float("inf")

@@ -79,16 +79,18 @@ def test_rk4_order_on_the_linear_problem():
 def test_rk4_order_on_the_smooth_delay_problem():
     # soft rock, impacts small enough that no switch fires: the bit always cuts, moves down
     # and turns forward (checked below on every step through the summaries), so the law is
-    # smooth along the solution and the delay history must keep RK4's order
+    # smooth along the solution and the delay history must keep RK4's order. No initial
+    # perturbation: a velocity jump at t = 0 against the steady history is a derivative
+    # discontinuity that the delay carries to t = tau, 2 tau, ... (order 3 there, as in any DDE)
     from cpd_sweep.metrics import SUMMARY_NAMES
     p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6,
                      "axial_impact_amplitude": 1e3, "torsional_impact_amplitude": 100.0,
-                     "impact_frequency": 9.0, "initial_bit_rotary_speed_perturbation": 0.3})
-    t_end, out_dt = 1.0, 0.01
+                     "impact_frequency": 9.0})
+    t_end, out_dt, dts, ref_dt = 1.0, 0.01, (2e-3, 1e-3, 5e-4), 6.25e-5
     runs = {}
-    for dt in (4e-4, 2e-4, 1e-4, 1.25e-5):
+    for dt in dts + (ref_dt,):
         runs[dt] = run_point(p, Solver(dt=dt, t_end=t_end), Output(stride=round(out_dt / dt)))
-    ref = runs[1.25e-5]
+    ref = runs[ref_dt]
     assert ref.summary[SUMMARY_NAMES.index("bit_axial_velocity_min")] > 0
     assert ref.summary[SUMMARY_NAMES.index("bit_speed_min")] > 0
     assert trace(ref, "depth_of_cut").min() > 0
@@ -96,6 +98,6 @@ def test_rk4_order_on_the_smooth_delay_problem():
               / p.rotary_speed
               + np.max(np.abs(trace(runs[dt], "bit_axial_velocity")
                               - trace(ref, "bit_axial_velocity"))) / p.feed_velocity
-              for dt in (4e-4, 2e-4, 1e-4)]
+              for dt in dts]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(orders >= 3.5), (errors, orders)

@@ -92,3 +92,27 @@ def test_shipped_case_files_are_valid(name):
     assert (case.params.axial_impact_amplitude, case.params.torsional_impact_amplitude) == \
         ((5e3, 1000.0) if cpd else (0.0, 0.0))
     assert case.params.intrinsic_specific_energy == (50e6 if name.startswith("soft") else 120e6)
+
+
+def test_grades_in_the_file_follow_the_case_severity_table(tmp_path):
+    case = tmp_path / "tiny.toml"
+    case.write_text(TINY)
+    default = run_case(case, tmp_path / "a.nc")
+    sa = float(default["Sa"])
+    assert int(default["axial_level"]) >= 0 and str(default["axial_band"].values) in (
+        "safe", "moderate", "severe")
+    # a user table that puts this run's Sa exactly on a level boundary: level 4, "moderate"
+    thresholds = [0.0, sa / 16, sa / 8, sa / 4, sa, 2 * sa, 4 * sa, 8 * sa]
+    user = TINY + f"""
+[severity]
+bands = ["safe", "safe", "safe", "moderate", "moderate", "severe", "severe", "severe"]
+Sa = {{thresholds = {thresholds}}}
+S1 = {{thresholds = [0.0, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.5]}}
+S2 = {{thresholds = [0.0, 0.0, 1.0, 2.0, 5.0, 10.0, 15.0, 20.0]}}
+"""
+    case.write_text(user)
+    graded = xr.open_dataset(run_case(case, tmp_path / "b.nc") and tmp_path / "b.nc")
+    assert int(graded["axial_level"]) == 4 and str(graded["axial_band"].values) == "moderate"
+    case.write_text(user.replace("bands = [", "bands = [\"calm\", "))
+    with pytest.raises(ValueError, match="severity.bands"):
+        run_case(case, tmp_path / "c.nc")

@@ -40,3 +40,16 @@ def test_auto_dt_is_below_the_limit_and_runs_stably():
     r = run_point(p, Solver(dt="auto", t_end=2.0), Output(stride=0))
     assert r.dt <= 0.5 * stability_limit(p, build_chain(p)) * (1 + 1e-12)
     assert r.status == 0 and np.all(np.isfinite(r.summary[:4]))
+
+
+def test_a_diverging_run_ends_with_a_status_not_a_crash(monkeypatch):
+    # force a step 3x above the stability limit (the public API refuses it) to make RK4 diverge
+    from cpd_sweep import model
+    p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6})
+    limit = stability_limit(p, build_chain(p))
+    monkeypatch.setattr(model, "resolve_dt", lambda *args: 3 * limit)
+    r = run_point(p, Solver(t_end=20.0), Output(stride=1))
+    assert r.status == model.Status.non_finite
+    assert np.all(np.isnan(r.summary))
+    finite = np.isfinite(r.traces[0])
+    assert finite[0] and not finite[-1]  # recorded up to the blow-up, NaN after

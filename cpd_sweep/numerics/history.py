@@ -103,6 +103,11 @@ def history_record(hist, meta, t0, h, th0, om0, u0, v0, th1, om1, u1, v1):
         return
     m = hist.shape[1]
     dphi = meta[M_DPHI]
+    if th1 - meta[M_FRONT] > m * dphi:
+        # the front jumped past the whole ring in one step: only a diverging run does that;
+        # record nothing (and count it) rather than loop over an unbounded angle
+        meta[M_OUT_OF_RANGE] += 1.0
+        return
     j = int(meta[M_J_FRONT]) + 1
     while j * dphi <= th1:
         s = hermite_root(th0, om0, th1, om1, h, j * dphi)
