@@ -4,8 +4,7 @@ numerics).
 
 Status codes returned by :func:`integrate` (mirrored by ``model.Status``):
 0 ``ok``; 1 ``non_finite`` (the bit state became NaN, infinite or larger than ``BLOW_UP``; the
-run stopped there, remaining
-trace samples are NaN, summaries are NaN).
+run stopped there, the remaining trace samples and the summaries are NaN).
 """
 import numpy as np
 
