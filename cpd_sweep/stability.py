@@ -12,6 +12,9 @@ the zero eigenvalues of rigid-body motion cannot be made stable by any step and 
 """
 from __future__ import annotations
 
+import functools
+import hashlib
+
 import numpy as np
 
 
@@ -45,7 +48,7 @@ def _rk4_amplification(z):
 
 def rk4_radius(direction: np.ndarray) -> np.ndarray:
     """Distance from 0 to the RK4 stability boundary along unit complex ``direction``s."""
-    r = np.linspace(0.0, 3.0, 3001)[1:]
+    r = np.linspace(0.0, 3.0, 301)[1:]  # a scan for the first exit, refined by bisection
     inside = _rk4_amplification(r[:, None] * direction[None, :]) <= 1.0 + 1e-12
     first_out = np.where(inside.all(axis=0), r.size, np.argmin(inside, axis=0))
     lo = np.where(first_out > 0, r[np.maximum(first_out - 1, 0)], 0.0)
@@ -56,6 +59,23 @@ def rk4_radius(direction: np.ndarray) -> np.ndarray:
         lo = np.where(ok, mid, lo)
         hi = np.where(ok, hi, mid)
     return lo
+
+
+@functools.lru_cache(maxsize=1)
+def _boundary_table(count: int = 2049):
+    """RK4 boundary radius tabulated over the left half plane's angles [pi/2, pi], once per
+    process (the boundary is symmetric about the real axis)."""
+    angles = np.linspace(0.5 * np.pi, np.pi, count)
+    radii = np.concatenate([rk4_radius(np.exp(1j * angles[i:i + 64]))
+                            for i in range(0, count, 64)])
+    return angles, radii
+
+
+def boundary_radius(direction: np.ndarray) -> np.ndarray:
+    """Distance to the RK4 stability boundary along unit ``direction``s with Re <= 0,
+    interpolated in the tabulated boundary (relative error below 1e-6, tested)."""
+    angles, radii = _boundary_table()
+    return np.interp(np.clip(np.abs(np.angle(direction)), angles[0], angles[-1]), angles, radii)
 
 
 def rk4_step_limit(eigenvalues: np.ndarray) -> float:
@@ -70,7 +90,25 @@ def rk4_step_limit(eigenvalues: np.ndarray) -> float:
     if not keep.any():
         return float("inf")
     lam = lam[keep]
-    return float(np.min(rk4_radius(lam / np.abs(lam)) / np.abs(lam)))
+    return float(np.min(boundary_radius(lam / np.abs(lam)) / np.abs(lam)))
+
+
+def _channel_limit(inertia, stiffness, damping, top_k, top_c, bit_k=0.0) -> float:
+    return rk4_step_limit(channel_eigenvalues(inertia, stiffness, damping, top_k, top_c, bit_k))
+
+
+_CACHE: dict[bytes, float] = {}
+
+
+def _cached_channel_limit(*args) -> float:
+    """:func:`_channel_limit`, remembered per process: the points of a sweep mostly share their
+    string, so the eigenvalue problem is solved once per distinct chain, not once per point."""
+    key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in args)).digest()
+    if key not in _CACHE:
+        if len(_CACHE) > 256:
+            _CACHE.clear()
+        _CACHE[key] = _channel_limit(*args)
+    return _CACHE[key]
 
 
 def stability_limit(p, chain) -> float:
@@ -79,11 +117,11 @@ def stability_limit(p, chain) -> float:
     if p.axial_motion == "simulated":
         k_cut = (p.intrinsic_specific_energy * p.bit_radius * p.cutter_inclination
                  * p.blade_count) if p.bit_rock_law == "detournay" else 0.0
-        limits.append(rk4_step_limit(channel_eigenvalues(
+        limits.append(_cached_channel_limit(
             chain.mass, chain.axial_stiffness, chain.axial_damping, p.top_axial_stiffness,
-            p.top_axial_damping, k_cut)))
+            p.top_axial_damping, k_cut))
     if p.torsional_motion == "simulated":
-        limits.append(rk4_step_limit(channel_eigenvalues(
+        limits.append(_cached_channel_limit(
             chain.inertia, chain.torsional_stiffness, chain.torsional_damping,
-            p.top_torsional_stiffness, p.top_torsional_damping)))
+            p.top_torsional_stiffness, p.top_torsional_damping))
     return min(limits)

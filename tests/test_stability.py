@@ -53,3 +53,9 @@ def test_a_diverging_run_ends_with_a_status_not_a_crash(monkeypatch):
     assert np.all(np.isnan(r.summary))
     finite = np.isfinite(r.traces[0])
     assert finite[0] and not finite[-1]  # recorded up to the blow-up, NaN after
+
+
+def test_tabulated_boundary_matches_the_direct_search():
+    from cpd_sweep.stability import boundary_radius
+    directions = np.exp(1j * np.linspace(np.pi / 2, np.pi, 3001))
+    assert np.max(np.abs(boundary_radius(directions) / rk4_radius(directions) - 1)) < 1e-6
