@@ -1,34 +1,101 @@
-"""Command line: ``python -m cpd_sweep run CASE.toml -o OUT.nc``. Paths in, exit code out."""
+"""Command line. Paths in, exit code out.
+
+    python -m cpd_sweep FILE.toml [options]         # a [sweep] file or a [case] file
+    python -m cpd_sweep run FILE.toml [options]     # the same
+    python -m cpd_sweep sweep FILE.toml [options]   # a [sweep] file only
+    python -m cpd_sweep plot RESULTS.nc [-o PNG]    # a figure of a result file
+
+A case file writes one run (``results/<file stem>.nc``); a sweep file writes one file over the
+grid (``results/<sweep name>.nc``). Exit codes: 0 every point ok, 1 some point failed or went
+non-finite, 2 bad input (nothing was run), 130 interrupted (resume with ``--resume``).
+"""
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
+import tomllib
 from pathlib import Path
+
+COMMANDS = ("run", "sweep", "plot")
+SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size")
+
+
+def _chunk(text: str):
+    return text if text == "auto" else int(text)
 
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m cpd_sweep",
                                  description="Drill-string vibration under compound percussive "
-                                             "drilling.")
+                                             "drilling: one case, or a sweep over a grid.",
+                                 epilog="`python -m cpd_sweep FILE.toml [options]` is short "
+                                        "for `run FILE.toml`; see `run --help`.")
     sub = ap.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="simulate one case file and write a NetCDF file")
-    run.add_argument("case", type=Path, help="case file (TOML with [case] [params] [solver])")
-    run.add_argument("-o", "--output", type=Path, default=None,
-                     help="NetCDF path (default: results/<case file stem>.nc)")
+    for name, text in (("run", "run a case file or a sweep file (decided by its content)"),
+                       ("sweep", "run a sweep file")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("file", type=Path, help="TOML file with [case] or [sweep]")
+        p.add_argument("-o", "--output", type=Path, default=None,
+                       help="NetCDF path (default: results/<case stem or sweep name>.nc)")
+        g = p.add_argument_group("sweep options")
+        g.add_argument("--dry-run", action="store_true",
+                       help="print grid size, cost and output size; run nothing")
+        g.add_argument("--resume", action="store_true",
+                       help="continue an interrupted sweep (refused if the file changed)")
+        g.add_argument("--fresh", action="store_true",
+                       help="discard the journal of an interrupted sweep and start over")
+        g.add_argument("--scheduler", default=None,
+                       help="distributed (default), synchronous, threads, processes, or the "
+                            "address tcp://host:port of a running dask scheduler")
+        g.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
+        g.add_argument("--chunk-size", type=_chunk, default=None,
+                       help="points per task, or auto (default)")
+        g.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p = sub.add_parser("plot", help="plot a result file to PNG (needs matplotlib: the plot extra)")
+    p.add_argument("file", type=Path, help="NetCDF result file of a case or a sweep")
+    p.add_argument("-o", "--output", type=Path, default=None,
+                   help="PNG path (default: the result file with .png)")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    given = list(argv)  # as typed, for the history attribute
+    if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
+        argv.insert(0, "run")  # `python -m cpd_sweep FILE.toml`
     args = _parser().parse_args(argv)
+    if args.command == "plot":
+        return _plot(args)
+    try:
+        doc = tomllib.loads(args.file.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        print(f"error: {args.file}: {exc}", file=sys.stderr)
+        return 2
+    if "sweep" in doc or args.command == "sweep":
+        return _sweep(args, given)
+    if "case" not in doc:
+        print(f"error: {args.file}: needs a [case] or a [sweep] table", file=sys.stderr)
+        return 2
+    given = [f"--{k.replace('_', '-')}" for k in SWEEP_ONLY if getattr(args, k) not in
+             (None, False)]
+    if given:
+        print(f"error: {args.file} is a case file; {', '.join(given)} apply to sweep files",
+              file=sys.stderr)
+        return 2
+    return _case(args)
+
+
+def _case(args) -> int:
     from cpd_sweep.config import load_case  # import after parsing so --help is instant
     from cpd_sweep.run import run_case
     try:
-        case = load_case(args.case)
+        case = load_case(args.file)
     except (OSError, ValueError) as exc:
-        print(f"error: {args.case}: {exc}", file=sys.stderr)
+        print(f"error: {args.file}: {exc}", file=sys.stderr)
         return 2
-    out = args.output or Path("results") / f"{args.case.stem}.nc"
+    out = args.output or Path("results") / f"{args.file.stem}.nc"
     start = time.perf_counter()
     ds = run_case(case, out)
     status = int(ds["status"])
@@ -36,3 +103,92 @@ def main(argv: list[str] | None = None) -> int:
           f"dt {ds.attrs['dt']:.3g} s, {ds.sizes['time']} samples, "
           f"{time.perf_counter() - start:.1f} s -> {out}", file=sys.stderr)
     return 0 if status == 0 else 1
+
+
+def _sweep(args, argv) -> int:
+    from cpd_sweep.sweep import execute
+    from cpd_sweep.sweepfile import load_sweep
+    try:
+        sweep = load_sweep(args.file)
+        if args.workers is not None and args.workers < 1:
+            raise ValueError(f"--workers {args.workers}: must be >= 1")
+        if args.resume and args.fresh:
+            raise ValueError("--resume and --fresh exclude each other")
+        if args.dry_run:
+            return _dry_run(sweep, args)
+        run = execute(sweep, args.output, scheduler=args.scheduler, workers=args.workers,
+                      chunk_size=args.chunk_size, resume=args.resume, fresh=args.fresh,
+                      quiet=args.quiet,
+                      command="python -m cpd_sweep " + " ".join(map(shlex.quote, argv)))
+    except (OSError, ValueError) as exc:
+        print(f"error: {args.file}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\n{sweep.name}: interrupted; finished points are kept, continue with "
+              "--resume", file=sys.stderr)
+        return 130
+    n_bad = len(run.failures)
+    print(f"{sweep.name}: {run.n_points} points ({run.n_on_disk_before} already on disk, "
+          f"{run.n_computed} computed), {run.n_points - n_bad} ok, {n_bad} not ok, "
+          f"{run.timings['total']:.1f} s -> {run.path}", file=sys.stderr)
+    for where, status, message in run.failures[:20]:
+        print(f"  {status} at {where}: {message}", file=sys.stderr)
+    if n_bad > 20:
+        print(f"  ... and {n_bad - 20} more (see the status and message variables)",
+              file=sys.stderr)
+    return 0 if n_bad == 0 else 1
+
+
+def _dry_run(sweep, args) -> int:
+    from cpd_sweep.grid import NS_PER_STATE_STEP, point_costs
+    from cpd_sweep.store import header_for
+    from cpd_sweep.sweep import _duration
+    from cpd_sweep.sweepfile import is_address
+    grid, out = sweep.grid, sweep.output
+    costs = point_costs(grid, sweep.preset, sweep.solver, exact=True)
+    print(f"{sweep.name}: {sweep.description} ({args.file}, sha256 {sweep.sha256[:12]})")
+    print(f"grid: {grid.size} points = " + " x ".join(f"{a.name} {len(a)}" for a in grid.axes))
+    for a in grid.axes:
+        vals = ", ".join(repr(v) if isinstance(v, str) else f"{v:g}" for v in a.values)
+        print(f"  {a.name}" + (f" [{a.units}]" if a.units else "") + f": {vals}")
+        for key, zipped in a.sets.items():
+            if key != a.name:
+                print(f"    {key}: " + ", ".join(f"{v:g}" if not isinstance(v, str) else v
+                                                 for v in zipped))
+    s = sweep.solver
+    print(f"solver: dt {s.dt} s, t_end {s.t_end} s, t_transient {s.t_transient} s")
+    sched = args.scheduler or sweep.compute.scheduler
+    workers = 1 if sched == "synchronous" else args.workers or sweep.compute.workers
+    nodes = sorted({int(n) // 4 for n in costs.n_states})
+    print(f"cost: {int(costs.n_steps.sum()):.4g} steps, {costs.state_steps:.4g} state-steps "
+          f"(steps x states summed over points; nodes {nodes[0]}"
+          + (f"-{nodes[-1]}" if len(nodes) > 1 else "") + ")")
+    wall = costs.seconds() / min(workers, grid.size) if not is_address(sched) else None
+    print(f"time: roughly {_duration(costs.seconds())} of kernel time at {NS_PER_STATE_STEP:g} ns"
+          f" per state-step" + (f", {_duration(wall)} on {workers} worker(s)" if wall else ""))
+    n_time = header_for(sweep)["n_time"]
+    n_vars = len(out.summary) + 9 + (1 if out.reference else 0)  # + grades, status, dt...
+    size = grid.size * (8 * n_vars + 4 * len(out.traces) * n_time)
+    print(f"output: {args.output or Path('results') / (sweep.name + '.nc')}: "
+          f"{len(out.summary)} summaries, {len(out.traces)} traces x {n_time} samples, "
+          f"about {size / 1e6:.3g} MB before compression")
+    for index, msg in list(costs.errors.items())[:20]:
+        print(f"will fail: {grid.describe(index)}: {msg}")
+    if len(costs.errors) > 20:
+        print(f"will fail: ... and {len(costs.errors) - 20} more points")
+    return 0
+
+
+def _plot(args) -> int:
+    try:
+        from cpd_sweep.plots import plot_file
+        out = plot_file(args.file, args.output)
+    except ImportError as exc:
+        print(f"error: plotting needs matplotlib (pip install -e '.[plot]'): {exc}",
+              file=sys.stderr)
+        return 2
+    except (OSError, ValueError) as exc:
+        print(f"error: {args.file}: {exc}", file=sys.stderr)
+        return 2
+    print(f"-> {out}", file=sys.stderr)
+    return 0

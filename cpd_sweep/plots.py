@@ -15,8 +15,9 @@ from cpd_sweep.grading import load_table
 
 RAD_S_TO_RPM = 60.0 / (2.0 * np.pi)
 BAND_COLOURS = {"safe": "#d9f0d3", "moderate": "#fee8c8", "severe": "#f4cccc"}
-# (variable, severity index whose bands shade the panel)
-STUDY_PANELS = (("Sa", "Sa"), ("S1", "S1"))
+# (variable, severity index whose bands shade the panel, axis label)
+STUDY_PANELS = (("Sa", "Sa", "Sa: RMS bit axial acceleration [g]"),
+                ("S1", "S1", "S1: bit speed range / (2 Omega0) [-]"))
 TRACE_PANELS = ("bit_axial_velocity", "bit_rotary_speed")
 
 
@@ -54,7 +55,7 @@ def plot_study(ds: xr.Dataset, x: str | None = None, hue: str | None = None, tab
     if hue is None and len(dims) == 2:
         hue = dims[1] if dims[0] == x else dims[0]
     fig, axes = plt.subplots(1, len(STUDY_PANELS), figsize=(10, 4), constrained_layout=True)
-    for ax, (name, index) in zip(axes, STUDY_PANELS):
+    for ax, (name, index, ylabel) in zip(axes, STUDY_PANELS):
         var = ds[name]
         groups = [(None, var)] if hue is None else \
             [(h, var.sel({hue: h})) for h in ds[hue].values]
@@ -65,7 +66,7 @@ def plot_study(ds: xr.Dataset, x: str | None = None, hue: str | None = None, tab
         _shade_bands(ax, table, index, max(top, 1e-12))
         ax.set_ylim(0, max(top, 1e-12))
         ax.set_xlabel(label(ds[x], x))
-        ax.set_ylabel(label(var, name))
+        ax.set_ylabel(ylabel)
         if hue is not None:
             ax.legend(fontsize="small")
     fig.suptitle(ds.attrs.get("title", ""))

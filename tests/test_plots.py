@@ -45,3 +45,13 @@ def test_files_render_to_png(tmp_path):
     assert fig.axes[1].lines[0].get_ydata()[0] == pytest.approx(120.0, rel=1e-4)
     tr.to_netcdf(tmp_path / "t.nc")
     assert plot_file(tmp_path / "t.nc", tmp_path / "t.png").stat().st_size > 1000
+
+
+def test_cli_plot(tmp_path):
+    import subprocess
+    import sys
+    study().to_netcdf(tmp_path / "s.nc")
+    proc = subprocess.run([sys.executable, "-m", "cpd_sweep", "plot", str(tmp_path / "s.nc"),
+                           "-o", str(tmp_path / "fig.png")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"

@@ -1,0 +1,326 @@
+"""Run a sweep: chunks of grid points fanned out on dask, results streamed into the journal.
+
+The only place that calls dask. Tasks are :func:`run_chunk` (module-level, so it pickles by
+reference) over small inputs: ``(index, parameter overrides)`` pairs, the preset name and the
+``Solver`` / ``Output`` dataclasses; they return :class:`~cpd_sweep.journal.PointRecord` lists
+(summaries, decimated float32 traces). Finished chunks reach the driver, the only writer, as
+they complete: for the local schedulers (synchronous, threads, processes) through a dask
+callback that runs in the driver's thread, for ``distributed`` (a LocalCluster, the default, or
+a scheduler address) through ``as_completed``. Every scheduler runs the same function on the
+same inputs, so the numbers are identical bit for bit (no fast-math in the kernels; BLAS, used
+by the stability limit, held to one thread so its rounding cannot depend on the scheduler).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from cpd_sweep import store
+from cpd_sweep.config import merged_params
+from cpd_sweep.grid import point_costs
+from cpd_sweep.metrics import SUMMARY_NAMES
+from cpd_sweep.dataset import git_commit
+from cpd_sweep.journal import Journal, PointRecord, PointStatus, journal_path
+from cpd_sweep.model import Output, Solver, Status, run_point
+from cpd_sweep.physics.layout import TRACE_NAMES
+from cpd_sweep.sweepfile import Compute, Sweep, is_address, load_sweep
+
+# Points per task: at most about TARGET_TASK_S of estimated compute (so a kill loses little
+# and progress moves), otherwise as few tasks as workers: distributed costs about 4 ms per task
+# (measured), which is 20 % of a 2 s point at 18 ms. Chunks take every n-th point (strided),
+# so each holds a mix of cheap and dear points and one task per worker still balances.
+TARGET_TASK_S = 2.0
+_BLAS_LIMITED = False
+
+
+def _single_threaded_blas() -> None:
+    """Hold BLAS to one thread in this process (once): the stability limit's eigenvalues of
+    small matrices are up to 10x slower multithreaded (2 cores, 81 nodes, under load), and
+    the thread count could change their rounding, hence ``dt = "auto"``."""
+    global _BLAS_LIMITED  # noqa: PLW0603 (a per-process flag, not model state)
+    if not _BLAS_LIMITED:
+        threadpool_limits(limits=1, user_api="blas")
+        _BLAS_LIMITED = True
+
+
+def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
+              trace_rows: tuple) -> list:
+    """Run grid points (the dask task); a failing point becomes a record, never an exception.
+
+    Parameters
+    ----------
+    points : list of (flat grid index, parameter overrides), validated by the driver
+    preset : str or None; solver, output : Solver, Output (trace stride in steps)
+    trace_rows : rows of ``RunResult.traces`` to return as float32, besides the time row [s]
+
+    Returns
+    -------
+    list of PointRecord
+    """
+    _single_threaded_blas()
+    out = []
+    for index, overrides in points:
+        start = time.perf_counter()
+        try:
+            r = run_point(merged_params(preset, overrides), solver, output)
+        except Exception as exc:  # any failure of one point must not stop the sweep
+            out.append(PointRecord(index, PointStatus.failed, f"{type(exc).__name__}: {exc}",
+                                   _nan_summary(), elapsed=time.perf_counter() - start))
+            continue
+        bad = r.status != Status.ok
+        msg = ["the state diverged (non-finite or blown up); the run stopped there"] if bad else []
+        if r.history_out_of_range:
+            msg.append(f"delay history clamped {r.history_out_of_range} times")
+        has = bool(trace_rows) and r.traces.shape[1] > 0
+        out.append(PointRecord(
+            index, PointStatus.non_finite if bad else PointStatus.ok, "; ".join(msg), r.summary,
+            r.traces[0].copy() if has else None,
+            r.traces[list(trace_rows)].astype("float32") if has else None, r.dt, r.n_steps,
+            r.n_nodes, r.history_out_of_range, time.perf_counter() - start))
+    return out
+
+
+def _nan_summary():
+    return np.full(len(SUMMARY_NAMES), np.nan)
+
+
+def warm_up() -> float:
+    """Compile (or load from the disk cache) the kernels with one tiny run; seconds taken.
+
+    Called in the driver before any task starts, and on each distributed worker one after the
+    other: concurrent first compiles of the same cached function race on the cache files.
+    """
+    start = time.perf_counter()
+    _single_threaded_blas()
+    # An 80-element pipe-only string: the size of the usual strings, so the first real point
+    # does not pay the process's first eigenvalue problem of that size (LAPACK workspace, page
+    # faults), yet a string no shipped sweep uses, so no point's own work is done here.
+    p = merged_params(None, {"pipe_length": 2000.0, "collar_length": 0.0,
+                             "element_length": 25.0})
+    run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
+    return time.perf_counter() - start
+
+
+def chunk_size_for(sweep: Sweep, todo: list, workers: int) -> int:
+    """Points per task for ``chunk_size = "auto"`` (see TARGET_TASK_S)."""
+    costs = point_costs(sweep.grid, sweep.preset, sweep.solver, exact=False)
+    per_point = costs.seconds() / max(sweep.grid.size, 1)
+    by_time = math.ceil(TARGET_TASK_S / max(per_point, 1e-6))
+    return max(1, min(by_time, math.ceil(len(todo) / workers)))
+
+
+def chunked(todo: list, size: int) -> list:
+    """``todo`` in ceil(len / size) strided chunks of at most ``size`` points each."""
+    n = math.ceil(len(todo) / size) if todo else 0
+    return [todo[k::n] for k in range(n)]
+
+
+class Progress:
+    """Points done of total, rate, ETA and failures on stderr (throttled)."""
+
+    def __init__(self, name: str, total: int, done: int, failed: int, quiet: bool, stream=None):
+        self.name, self.total, self.done, self.quiet = name, total, done, quiet
+        self.stream = stream or sys.stderr
+        self.start_done, self.failed = done, failed
+        self.start = self.last = self.first = self.latest = time.perf_counter()
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def update(self, records) -> None:
+        self.done += len(records)
+        self.failed += sum(r.status != PointStatus.ok for r in records)
+        now = self.latest = time.perf_counter()
+        if not self.quiet and (now - self.last >= (0.2 if self.tty else 2.0)
+                               or self.done == self.total):
+            self.last = now
+            rate = (self.done - self.start_done) / max(now - self.start, 1e-9)
+            eta = (self.total - self.done) / rate if rate > 0 else float("inf")
+            line = (f"{self.name}: {self.done}/{self.total} points, {rate:.3g} points/s, "
+                    f"ETA {_duration(eta)}, {self.failed} failed")
+            self.stream.write(("\r" + line if self.tty else line + "\n"))
+            self.stream.flush()
+
+    def begin(self) -> None:
+        """Start the rate clock (when the first task is submitted, not at cluster start)."""
+        self.start = self.last = self.first = time.perf_counter()
+
+    def close(self) -> None:
+        if self.tty and not self.quiet:
+            self.stream.write("\n")
+
+
+def _duration(s: float) -> str:
+    if not math.isfinite(s):
+        return "?"
+    if s < 10:
+        return f"{s:.2g} s"
+    return f"{s:.0f} s" if s < 120 else f"{s / 60:.0f} min" if s < 7200 else f"{s / 3600:.1f} h"
+
+
+def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None) -> None:
+    """Run ``run_chunk(chunk, *args)`` for every chunk; ``on_result(records)`` in the driver
+    as each finishes. A task that dies (e.g. a killed worker) fails its points, not the sweep.
+    ``on_start()`` is called just before the first task is submitted."""
+    import dask
+
+    token = uuid.uuid4().hex[:8]
+    keys = {f"cpd-chunk-{token}-{k}": c for k, c in enumerate(chunks)}
+    tasks = [dask.delayed(run_chunk, pure=False)(c, *args, dask_key_name=key)
+             for key, c in keys.items()]
+    if compute.scheduler in ("synchronous", "threads", "processes"):
+        from dask.callbacks import Callback
+
+        class Sink(Callback):
+            def _posttask(self, key, result, dsk, state, worker_id):
+                if key in keys:
+                    on_result(result)
+
+        on_start()
+        with Sink():  # chunksize=1: dask would otherwise hand out (and return) 6 at a time
+            dask.compute(*tasks, scheduler=compute.scheduler, num_workers=compute.workers,
+                         chunksize=1)
+        return
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if is_address(compute.scheduler):
+        client = Client(compute.scheduler)
+    else:
+        cluster = LocalCluster(n_workers=compute.workers, threads_per_worker=1,
+                               processes=True, dashboard_address=None,
+                               silence_logs=logging.CRITICAL)  # no teardown chatter
+        client = Client(cluster)
+    try:
+        for worker in client.nthreads():  # one worker at a time: no race on the numba cache
+            client.run(warm_up, workers=[worker])
+        on_start()
+        futures = client.compute(tasks)
+        chunk_of = {f.key: keys[f.key] for f in futures}
+        # with_results: the result travels with the completion notice (no second round trip)
+        for fut, records in as_completed(futures, with_results=True, raise_errors=False):
+            if fut.status != "finished":  # the task itself died: its points failed
+                exc = records[1] if isinstance(records, tuple) else records
+                msg = f"task failed: {type(exc).__name__}: {exc}"
+                records = [PointRecord(i, PointStatus.failed, msg, _nan_summary())
+                           for i, _ in chunk_of[fut.key]]
+            on_result(records)
+            fut.release()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+@dataclass
+class SweepRun:
+    """Outcome of :func:`execute`: the Dataset written, point counts, the points not ok as
+    ``(grid description, status name, message)``, and timings [s]."""
+
+    dataset: object
+    path: Path
+    n_points: int
+    n_on_disk_before: int
+    n_computed: int
+    failures: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+
+
+def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
+            scheduler: str | None = None, workers: int | None = None,
+            chunk_size: int | str | None = None, resume: bool = False, fresh: bool = False,
+            quiet: bool = False, command: str = "") -> SweepRun:
+    """Run (or resume) a sweep and write its results file; see :func:`run_sweep`."""
+    t0 = time.perf_counter()
+    if not isinstance(sweep, Sweep):
+        sweep = load_sweep(sweep)
+    c = sweep.compute
+    compute = Compute(scheduler or c.scheduler, workers or c.workers, chunk_size or c.chunk_size)
+    out = Path(out) if out else Path("results") / f"{sweep.name}.nc"
+    jpath = journal_path(out)
+    header = store.header_for(sweep)
+    if jpath.exists() and not (resume or fresh):
+        raise ValueError(f"{jpath} holds an interrupted run of this sweep: continue it with "
+                         "--resume, or discard it with --fresh")
+    resumed = resume and jpath.exists()
+    journal = (Journal.resume(jpath, header) if resumed
+               else Journal.create(jpath, header))
+    if resumed:  # a writer killed mid-write leaves its temporary file: clear it now
+        for stale in out.parent.glob(f"{out.name}.*.tmp"):
+            stale.unlink(missing_ok=True)
+    try:
+        before = len(journal.points)
+        todo = [i for i in range(sweep.grid.size) if i not in journal.points]
+        n_chunk = (compute.chunk_size if compute.chunk_size != "auto"
+                   else chunk_size_for(sweep, todo, compute.workers))
+        journal.event(f"{'resume' if resumed else 'run'}: {command or 'execute'} "
+                      f"({compute.scheduler}, {compute.workers} workers, chunk_size {n_chunk}); "
+                      f"{before} of {sweep.grid.size} "
+                      f"points on disk, {len(todo)} to compute; git {git_commit()[:12]}")
+        _single_threaded_blas()
+        t_setup = time.perf_counter()
+        t_warm = warm_up() if todo else 0.0
+        progress = Progress(sweep.name, sweep.grid.size, before, sum(
+            r.status != PointStatus.ok for r in journal.points.values()), quiet)
+
+        def on_result(records):
+            journal.add(records)
+            progress.update(records)
+
+        trace_rows = tuple(TRACE_NAMES.index(n) for n in sweep.output.traces)
+        chunks = [[(i, sweep.grid.overrides(i)) for i in part]
+                  for part in chunked(todo, n_chunk)]
+        t_fan = time.perf_counter()
+        if chunks:
+            _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
+                              trace_rows), compute, on_result, progress.begin)
+        t_done = time.perf_counter()
+        progress.close()
+        failures = [(sweep.grid.describe(i), PointStatus(r.status).name, r.message)
+                    for i, r in sorted(journal.points.items()) if r.status != PointStatus.ok]
+        journal.event(f"finished: {journal.computed} points computed in "
+                      f"{t_done - t_fan:.1f} s, {len(failures)} of {sweep.grid.size} not ok")
+        ds = store.build_dataset(sweep, journal.points, journal.history())
+        store.write_results(ds, out)
+    finally:
+        journal.close()
+    jpath.unlink()  # only now: the complete results file is in place
+    t_end = time.perf_counter()
+    todo = set(todo)
+    kernel = sum(r.elapsed for r in journal.points.values() if r.index in todo)
+    return SweepRun(ds, out, sweep.grid.size, before, journal.computed, failures, {
+        # cluster_start: imports, cluster and worker warm-up until the first task is submitted;
+        # compute: first task submitted -> last point in the journal; cluster_stop: teardown
+        "setup": t_setup - t0, "warm_up": t_warm,
+        "cluster_start": progress.first - t_fan if chunks else 0.0,
+        "compute": progress.latest - progress.first if chunks else 0.0,
+        "cluster_stop": t_done - progress.latest if chunks else 0.0,
+        "write": t_end - t_done, "total": t_end - t0, "kernel_in_workers": kernel,
+        "chunk_size": n_chunk})
+
+
+def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, **options):
+    """Run a sweep file (or a parsed :class:`Sweep`) and write one NetCDF file.
+
+    Parameters
+    ----------
+    sweep : Sweep, or the path of a sweep file
+    out : path of the results file; default ``results/<sweep name>.nc``
+    **options : ``scheduler`` ("distributed" = LocalCluster, "synchronous", "threads",
+        "processes" or ``tcp://host:port``), ``workers``, ``chunk_size`` (int or "auto"),
+        ``resume``, ``fresh``, ``quiet``; they override the file's ``[compute]``
+
+    Returns
+    -------
+    xarray.Dataset : what was written (one dimension per axis; ``status`` per point)
+
+    With the "processes" or "distributed" scheduler, call it under
+    ``if __name__ == "__main__":`` in a script (worker processes are spawned, not forked).
+    """
+    return execute(sweep, out, **options).dataset
