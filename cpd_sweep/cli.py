@@ -4,6 +4,7 @@
     python -m cpd_sweep run FILE.toml [options]     # the same
     python -m cpd_sweep sweep FILE.toml [options]   # a [sweep] file only
     python -m cpd_sweep plot RESULTS.nc [-o PNG]    # a figure of a result file
+    python -m cpd_sweep calibrate FILE.toml [-o DIR] [--scheduler S]   # fit free parameters
 
 A case file writes one run (``results/<file stem>.nc``); a sweep file writes one file over the
 grid (``results/<sweep name>.nc``). Exit codes: 0 every point ok, 1 some point failed or went
@@ -18,7 +19,7 @@ import time
 import tomllib
 from pathlib import Path
 
-COMMANDS = ("run", "sweep", "plot")
+COMMANDS = ("run", "sweep", "plot", "calibrate")
 SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size")
 
 
@@ -57,6 +58,16 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("file", type=Path, help="NetCDF result file of a case or a sweep")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="PNG path (default: the result file with .png)")
+    p = sub.add_parser("calibrate", help="fit free parameters to targets (docs/calibration.md)")
+    p.add_argument("file", type=Path, help="TOML file with [calibration], [free.*], [[target]]")
+    p.add_argument("-o", "--output", type=Path, default=Path("results"),
+                   help="folder for <name>_calibration.nc and the preset <name>.toml "
+                        "(default: results/)")
+    p.add_argument("--scheduler", default="synchronous",
+                   help="synchronous (default), threads, processes, distributed, or "
+                        "tcp://host:port")
+    p.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     return ap
 
 
@@ -68,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "plot":
         return _plot(args)
+    if args.command == "calibrate":
+        return _calibrate(args)
     try:
         doc = tomllib.loads(args.file.read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
@@ -177,6 +190,31 @@ def _dry_run(sweep, args) -> int:
     if len(costs.errors) > 20:
         print(f"will fail: ... and {len(costs.errors) - 20} more points")
     return 0
+
+
+def _calibrate(args) -> int:
+    from cpd_sweep.calibrate import calibrate, load_calibration
+    try:
+        cal = load_calibration(args.file)
+        if args.workers is not None and args.workers < 1:
+            raise ValueError(f"--workers {args.workers}: must be >= 1")
+        start = time.perf_counter()
+        res = calibrate(cal, args.output, scheduler=args.scheduler, workers=args.workers,
+                        quiet=args.quiet)
+    except (OSError, ValueError) as exc:
+        print(f"error: {args.file}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\n{args.file}: interrupted; nothing written", file=sys.stderr)
+        return 130
+    print(f"{cal.name}: {cal.rounds} rounds x {cal.points_per_round} points, best "
+          f"{res.dataset.attrs['best_candidate']} (loss {res.best_loss:.4g}), "
+          f"{time.perf_counter() - start:.1f} s")
+    for name, value in res.best.items():
+        print(f"  {name} = {value:.6g}")
+    print(res.table())
+    print(f"-> {res.nc_path}\n-> {res.preset_path}")
+    return 0 if res.within.all() else 1
 
 
 def _plot(args) -> int:

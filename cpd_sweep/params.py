@@ -284,6 +284,3 @@ def validate(p: Params, prefix: str = "params.") -> None:
             if idia >= od:
                 raise ValueError(f"{prefix}{part}_inner_diameter = {idia!r}: must be smaller than "
                                  f"{part}_outer_diameter = {od!r} m")
-    if p.bit_rock_law == "detournay" and p.torsional_motion == "simulated" \
-            and p.initial_state == "steady" and p.rotary_speed <= 0:
-        raise ValueError(f"{prefix}rotary_speed: must be > 0 for a steady initial state")
