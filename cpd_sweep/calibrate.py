@@ -24,7 +24,7 @@ import xarray as xr
 from cpd_sweep.config import list_presets, make_solver, merged_params, preset_values
 from cpd_sweep.io import write_netcdf
 from cpd_sweep.metrics import SUMMARY_NAMES
-from cpd_sweep.params import FIELDS, check_value, suggest
+from cpd_sweep.params import FIELDS, check_keys, check_value, suggest
 
 TABLES = ("calibration", "params", "free", "target", "solver")
 HEAD_KEYS = ("name", "description", "preset", "rounds", "points_per_round", "seed")
@@ -97,14 +97,6 @@ class Calibration:
         return out
 
 
-def _check_keys(table, allowed, prefix: str) -> None:
-    if not isinstance(table, dict):
-        raise ValueError(f"{prefix.rstrip('.')}: must be a table")
-    for key in table:
-        if key not in allowed:
-            raise ValueError(f"{prefix}{key}: unknown key{suggest(key, allowed)}; "
-                             f"allowed: {', '.join(allowed)}")
-
 
 def _number(val, where: str) -> float:
     if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
@@ -124,9 +116,9 @@ def parse_calibration(text: str, default_name: str = "calibration") -> Calibrati
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"not valid TOML: {exc}") from None
-    _check_keys(doc, TABLES, "")
+    check_keys(doc, TABLES, "")
     head = doc.get("calibration", {})
-    _check_keys(head, HEAD_KEYS, "calibration.")
+    check_keys(head, HEAD_KEYS, "calibration.")
     name = str(head.get("name", default_name))
     preset = head.get("preset")
     if preset is not None and preset not in list_presets():
@@ -138,7 +130,7 @@ def parse_calibration(text: str, default_name: str = "calibration") -> Calibrati
     seed = _whole(head.get("seed", 0), "calibration.seed", 0)
 
     fixed = doc.get("params", {})
-    _check_keys(fixed, list(FIELDS) + ["rotary_speed_rpm"], "params.")
+    check_keys(fixed, list(FIELDS) + ["rotary_speed_rpm"], "params.")
     merged_params(preset, fixed)  # validates the fixed overrides
 
     free_doc = doc.get("free", {})
@@ -155,7 +147,7 @@ def parse_calibration(text: str, default_name: str = "calibration") -> Calibrati
                              f"({pname} is {'an option' if f.choices else 'a whole number'})")
         if pname in fixed:
             raise ValueError(f"{where}: {pname} is also fixed in params.{pname}")
-        _check_keys(spec, FREE_KEYS, where + ".")
+        check_keys(spec, FREE_KEYS, where + ".")
         for k in ("low", "high"):
             if k not in spec:
                 raise ValueError(f"{where}.{k}: missing")
@@ -176,7 +168,7 @@ def parse_calibration(text: str, default_name: str = "calibration") -> Calibrati
     targets = []
     for i, spec in enumerate(targets_doc):
         where = f"target[{i}]"
-        _check_keys(spec, TARGET_KEYS, where + ".")
+        check_keys(spec, TARGET_KEYS, where + ".")
         for k in ("metric", "value", "tolerance"):
             if k not in spec:
                 raise ValueError(f"{where}.{k}: missing")
@@ -193,7 +185,7 @@ def parse_calibration(text: str, default_name: str = "calibration") -> Calibrati
         if weight < 0:
             raise ValueError(f"{where}.weight = {weight!r}: must be >= 0")
         case = spec.get("case", {})
-        _check_keys(case, list(FIELDS), f"{where}.case.")
+        check_keys(case, list(FIELDS), f"{where}.case.")
         checked = {}
         for k, v in case.items():
             if any(fr.name == k for fr in free):

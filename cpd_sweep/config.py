@@ -28,7 +28,7 @@ from pathlib import Path
 
 from cpd_sweep.grading import SeverityTable, load_table
 from cpd_sweep.model import Output, Solver, check_solver
-from cpd_sweep.params import Params, make_params, suggest
+from cpd_sweep.params import Params, check_keys, make_params, suggest
 
 
 @dataclass(frozen=True)
@@ -72,17 +72,11 @@ def merged_params(preset: str | None, overrides: dict, prefix: str = "params.") 
     return make_params(values, prefix=prefix)
 
 
-def _check_keys(table: dict, allowed, prefix: str) -> None:
-    for key in table:
-        if key not in allowed:
-            raise ValueError(f"{prefix}{key}: unknown key{suggest(key, allowed)}; "
-                             f"allowed: {', '.join(allowed)}")
-
 
 def make_solver(table: dict, prefix: str = "solver.") -> Solver:
     """Validated :class:`Solver` from a ``[solver]`` table."""
     names = [f.name for f in dataclasses.fields(Solver)]
-    _check_keys(table, names, prefix)
+    check_keys(table, names, prefix)
     for key, val in table.items():
         if key == "dt" and val == "auto":
             continue
@@ -96,7 +90,7 @@ def make_solver(table: dict, prefix: str = "solver.") -> Solver:
 
 def make_output(table: dict, prefix: str = "output.") -> Output:
     """Validated :class:`Output` from an ``[output]`` table."""
-    _check_keys(table, ["stride"], prefix)
+    check_keys(table, ["stride"], prefix)
     stride = table.get("stride", Output.stride)
     if isinstance(stride, bool) or not isinstance(stride, int) or stride < 0:
         raise ValueError(f"{prefix}stride = {stride!r}: must be a whole number >= 0 "
@@ -110,9 +104,9 @@ def parse_case(text: str) -> Case:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"not valid TOML: {exc}") from None
-    _check_keys(doc, ["case", "params", "solver", "output", "severity"], "")
+    check_keys(doc, ["case", "params", "solver", "output", "severity"], "")
     head = doc.get("case", {})
-    _check_keys(head, ["name", "description", "preset"], "case.")
+    check_keys(head, ["name", "description", "preset"], "case.")
     preset = head.get("preset")
     return Case(name=str(head.get("name", "case")), description=str(head.get("description", "")),
                 preset=preset, params=merged_params(preset, doc.get("params", {})),

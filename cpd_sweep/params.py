@@ -162,6 +162,17 @@ def suggest(name: str, candidates) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+def check_keys(table, allowed, prefix: str) -> None:
+    """Raise ValueError naming ``prefix + key`` for a key of ``table`` not in ``allowed`` (with
+    the closest allowed name), or when ``table`` is not a table at all."""
+    if not isinstance(table, dict):
+        raise ValueError(f"{prefix.rstrip('.') or 'file'}: must be a table")
+    for key in table:
+        if key not in allowed:
+            raise ValueError(f"{prefix}{key}: unknown key{suggest(key, allowed)}; "
+                             f"allowed: {', '.join(allowed)}")
+
+
 def check_value(key_path: str, f: Field, value):
     """Return ``value`` converted to the field's type, or raise ValueError naming the key."""
     if f.choices is not None:

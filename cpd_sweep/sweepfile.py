@@ -22,7 +22,7 @@ from cpd_sweep.grading import SeverityTable, load_table
 from cpd_sweep.grid import Axis, Grid, field_of, same_parameter, validate_points
 from cpd_sweep.metrics import SUMMARY_NAMES
 from cpd_sweep.model import Output, Solver
-from cpd_sweep.params import FIELDS, check_value, suggest
+from cpd_sweep.params import FIELDS, check_keys, check_value, suggest
 from cpd_sweep.physics.layout import TRACE_NAMES
 
 TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity")
@@ -83,14 +83,6 @@ class Sweep:
     path: str = ""
 
 
-def _check_keys(table, allowed, prefix: str) -> None:
-    if not isinstance(table, dict):
-        raise ValueError(f"{prefix.rstrip('.')}: must be a table")
-    for key in table:
-        if key not in allowed:
-            raise ValueError(f"{prefix}{key}: unknown key{suggest(key, allowed)}; "
-                             f"allowed: {', '.join(allowed)}")
-
 
 def is_address(s: str) -> bool:
     """True for a dask scheduler address: ``tcp://host:port`` or ``host:port``."""
@@ -100,7 +92,7 @@ def is_address(s: str) -> bool:
 def _values(spec, where: str) -> list:
     """An axis's values: a list, or a ``{start, stop, num}`` table (inclusive linspace)."""
     if isinstance(spec, dict):
-        _check_keys(spec, RANGE_KEYS, where + ".")
+        check_keys(spec, RANGE_KEYS, where + ".")
         missing = [k for k in RANGE_KEYS if k not in spec]
         if missing:
             raise ValueError(f"{where}: a range needs start, stop and num; missing "
@@ -219,7 +211,7 @@ def _parse_axes(table, base: dict) -> tuple:
 
 
 def _parse_output(table, grid: Grid) -> SweepOutput:
-    _check_keys(table, OUTPUT_KEYS, "output.")
+    check_keys(table, OUTPUT_KEYS, "output.")
     out = {}
     for key, allowed in (("summary", SUMMARY_NAMES), ("traces", TRACEABLE)):
         names = table.get(key, list(SweepOutput.summary) if key == "summary" else [])
@@ -255,7 +247,7 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
 
 
 def _parse_compute(table) -> Compute:
-    _check_keys(table, COMPUTE_KEYS, "compute.")
+    check_keys(table, COMPUTE_KEYS, "compute.")
     c = Compute(**table)
     if not isinstance(c.scheduler, str) or not (c.scheduler in SCHEDULERS
                                                 or is_address(c.scheduler)):
@@ -285,9 +277,9 @@ def parse_sweep(text: str, path: str = "") -> Sweep:
         raise ValueError(f"not valid TOML: {exc}") from None
     if "case" in doc:
         raise ValueError("case: a file is either a case ([case]) or a sweep ([sweep]), not both")
-    _check_keys(doc, TABLES, "")
+    check_keys(doc, TABLES, "")
     head = doc.get("sweep", {})
-    _check_keys(head, HEAD_KEYS, "sweep.")
+    check_keys(head, HEAD_KEYS, "sweep.")
     name = head.get("name", Path(path).stem if path else "sweep")
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
         raise ValueError(f"sweep.name = {name!r}: letters, digits, '_', '-', '.' only "
