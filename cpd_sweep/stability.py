@@ -111,6 +111,16 @@ def _cached_channel_limit(*args) -> float:
     return _CACHE[key]
 
 
+def known_limits() -> dict[bytes, float]:
+    """The limits this process has solved, by channel key (to hand to other processes)."""
+    return dict(_CACHE)
+
+
+def remember_limits(entries: dict[bytes, float]) -> None:
+    """Adopt limits solved elsewhere (see :func:`known_limits`)."""
+    _CACHE.update(entries)
+
+
 def stability_limit(p, chain) -> float:
     """RK4 step limit [s] of the run's linearised simulated channels (chain, bit, top)."""
     limits = [float("inf")]

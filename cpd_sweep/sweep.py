@@ -31,6 +31,7 @@ from cpd_sweep.dataset import git_commit
 from cpd_sweep.journal import Journal, PointRecord, PointStatus, journal_path
 from cpd_sweep.model import Output, Solver, Status, run_point
 from cpd_sweep.physics.layout import TRACE_NAMES
+from cpd_sweep.stability import known_limits, remember_limits
 from cpd_sweep.sweepfile import Compute, Sweep, is_address, load_sweep
 
 # Points per task: at most about TARGET_TASK_S of estimated compute (so a kill loses little
@@ -39,6 +40,7 @@ from cpd_sweep.sweepfile import Compute, Sweep, is_address, load_sweep
 # so each holds a mix of cheap and dear points and one task per worker still balances.
 TARGET_TASK_S = 2.0
 _BLAS_LIMITED = False
+MAX_PRIMED_LIMITS = 16  # channel limits (two per string), see prime_limits
 
 
 def _single_threaded_blas() -> None:
@@ -52,7 +54,7 @@ def _single_threaded_blas() -> None:
 
 
 def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
-              trace_rows: tuple) -> list:
+              trace_rows: tuple, limits: dict | None = None) -> list:
     """Run grid points (the dask task); a failing point becomes a record, never an exception.
 
     Parameters
@@ -60,12 +62,14 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     points : list of (flat grid index, parameter overrides), validated by the driver
     preset : str or None; solver, output : Solver, Output (trace stride in steps)
     trace_rows : rows of ``RunResult.traces`` to return as float32, besides the time row [s]
+    limits : stability limits the driver solved already (``stability.known_limits``)
 
     Returns
     -------
     list of PointRecord
     """
     _single_threaded_blas()
+    remember_limits(limits or {})
     out = []
     for index, overrides in points:
         start = time.perf_counter()
@@ -107,6 +111,26 @@ def warm_up() -> float:
                              "element_length": 25.0})
     run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
     return time.perf_counter() - start
+
+
+def prime_limits(sweep: Sweep, todo: list) -> dict:
+    """RK4 stability limits of the distinct strings among ``todo``, solved once here in the
+    driver, to hand to every task; each worker would otherwise solve them again (about 15 ms
+    per 81-node string: the main fixed cost of a task of short runs). Skipped (empty) when the
+    grid has more than MAX_PRIMED_LIMITS / 2 distinct strings: those are better solved in
+    parallel by the workers."""
+    from cpd_sweep.chain import build_chain
+    from cpd_sweep.model import resolve_dt
+    before = len(known_limits())
+    for index in todo:
+        p = merged_params(sweep.preset, sweep.grid.overrides(index), prefix="")
+        try:
+            resolve_dt(p, build_chain(p), sweep.solver)
+        except ValueError:  # the point fails in its task, with its own message
+            pass
+        if len(known_limits()) - before > MAX_PRIMED_LIMITS:
+            return {}
+    return known_limits()
 
 
 def chunk_size_for(sweep: Sweep, todo: list, workers: int) -> int:
@@ -279,7 +303,8 @@ def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
         t_fan = time.perf_counter()
         if chunks:
             _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
-                              trace_rows), compute, on_result, progress.begin)
+                              trace_rows, prime_limits(sweep, todo)), compute, on_result,
+                     progress.begin)
         t_done = time.perf_counter()
         progress.close()
         failures = [(sweep.grid.describe(i), PointStatus(r.status).name, r.message)
