@@ -207,7 +207,8 @@ def run_record(p, dt: float, solver: Solver, output: Output) -> np.ndarray:
         torsional_imposed=MOTION_CODES[p.torsional_motion], dt=dt,
         n_steps=math.ceil(solver.t_end / dt - 1e-9), stride=output.stride,
         n_transient=math.ceil(solver.t_transient / dt - 1e-9),
-        stick_threshold=p.stick_threshold)
+        stick_threshold=p.stick_threshold,
+        passes=p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1)
     for key, val in values.items():
         rec[key] = val
     return rec
@@ -222,7 +223,8 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output()) -> RunRes
     n = chain.n_nodes
     y, (theta_ref, u_ref, du_dphi, t_ref, dt_dphi) = initial_state(p, chain)
     dphi = solver.history_resolution * p.rotary_speed * dt
-    hist = np.zeros((4, ring_size(solver.history_sectors * 2.0 * math.pi / p.blade_count, dphi)))
+    sectors = max(solver.history_sectors, rec.passes[0] + 1.0)  # passes + 1 sectors at least
+    hist = np.zeros((4, ring_size(sectors * 2.0 * math.pi / p.blade_count, dphi)))
     meta = np.zeros(4)
     history_init(hist, meta, dphi, y[3 * n - 1], theta_ref, u_ref, du_dphi, t_ref, dt_dphi)
     n_steps = int(rec.n_steps[0])

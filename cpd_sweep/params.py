@@ -125,6 +125,11 @@ SCHEMA: tuple[Field, ...] = (
     F("torsional_motion", "", "simulated", "torsional channel: simulated, or imposed at Omega0",
       choices=("simulated", "imposed")),
     F("initial_state", "", "steady", "initial state", choices=("steady", "rest")),
+    F("delay_rule", "", "previous_blade", "surface the depth of cut is measured from: the "
+      "previous blade's path (the paper's Eq. 13-14) or the deepest of the last passes",
+      choices=("previous_blade", "deepest_cut")),
+    F("deepest_cut_passes", "1", 4, "blade paths searched by delay_rule = deepest_cut", 2, 50,
+      integer=True),
     F("initial_bit_axial_velocity_perturbation", "m s-1", 0.0,
       "perturbation added to the initial bit axial velocity", -10.0, 10.0),
     F("initial_bit_rotary_speed_perturbation", "rad s-1", 0.0,

@@ -110,3 +110,26 @@ def test_backward_beyond_the_ring_is_clamped_and_counted():
     hist, meta = drive(lambda s: (w * s, w), lambda s: (s, 1.0), t, ring_sectors=1.5)
     history_lookup(hist, meta, w * t[-1] - 3 * SECTOR)
     assert meta[M_OUT_OF_RANGE] == 1
+
+
+def test_deepest_cut_reads_through_a_bounce_of_the_previous_blade():
+    # steady drilling, except that the bit was lifted by 5 tau V0 while the previous blade passed
+    # the query angle: the paper's rule sees that shallow path, the deepest-cut rule the older,
+    # deeper one
+    from cpd_sweep.numerics.history import history_lookup_deepest
+    w, v = 12.0, 2e-3
+    tau = SECTOR / w
+    t_now = 0.5
+    lift = lambda s: 5 * tau * v * math.exp(-((s - (t_now - tau)) / 0.01) ** 2)
+    dlift = lambda s: lift(s) * (-2 * (s - (t_now - tau)) / 0.01 ** 2)
+    t = np.arange(0, t_now + 1e-9, 1e-4)
+    hist, meta = drive(lambda s: (w * s, w), lambda s: (v * s - lift(s), v - dlift(s)), t,
+                       ring_sectors=4.0)
+    theta = w * t_now
+    u1, t1 = history_lookup_deepest(hist, meta, theta, SECTOR, 1)
+    assert u1 == pytest.approx(v * (t_now - tau) - lift(t_now - tau), rel=1e-7)
+    assert t1 == pytest.approx(t_now - tau, rel=1e-9)
+    u3, t3 = history_lookup_deepest(hist, meta, theta, SECTOR, 3)
+    assert u3 == pytest.approx(v * (t_now - 2 * tau), rel=1e-7)  # the pass before: deepest
+    assert t3 == pytest.approx(t_now - 2 * tau, rel=1e-9)
+    assert meta[M_OUT_OF_RANGE] == 0

@@ -33,8 +33,9 @@ def test_static_equilibrium_hook_load(start):
         assert trace(r, "bit_rotary_speed")[0] == 0.0
 
 
-def test_steady_state_is_a_fixed_point():
-    p = make_params(SOFT)
+@pytest.mark.parametrize("rule", ["previous_blade", "deepest_cut"])
+def test_steady_state_is_a_fixed_point(rule):
+    p = make_params(dict(SOFT, delay_rule=rule))
     r = run_point(p, Solver(dt=1e-4, t_end=10.0), Output(stride=50))
     assert r.status == Status.ok
     assert np.max(np.abs(trace(r, "bit_axial_velocity") / p.feed_velocity - 1)) < 1e-8

@@ -156,3 +156,16 @@ def history_lookup(hist, meta, theta):
     u = _cell(hist[H_U, k0], hist[H_DU, k0], hist[H_U, k1], hist[H_DU, k1], dphi, s)
     t = _cell(hist[H_T, k0], hist[H_DT, k0], hist[H_T, k1], hist[H_DT, k1], dphi, s)
     return u, t
+
+
+@njit_inline
+def history_lookup_deepest(hist, meta, theta, sector, passes):
+    """The deepest (largest) ``U`` among the last ``passes`` passes at ``theta``:
+    ``max_k U(theta - k sector)`` for ``k = 1 .. passes``, with its ``T``. With one pass this is
+    :func:`history_lookup` at ``theta - sector``; the ring must span ``passes + 1`` sectors."""
+    u_best, t_best = history_lookup(hist, meta, theta - sector)
+    for k in range(2, passes + 1):
+        u, t = history_lookup(hist, meta, theta - k * sector)
+        if u > u_best:
+            u_best, t_best = u, t
+    return u_best, t_best

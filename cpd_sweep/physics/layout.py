@@ -23,6 +23,7 @@ N_CHAIN_ROWS = 8
 WAVEFORM_CODES = {"sine": 0, "rectified_sine": 1, "half_sine": 2}
 LAW_CODES = {"none": 0, "detournay": 1}
 MOTION_CODES = {"simulated": 0, "imposed": 1}
+DELAY_RULES = ("previous_blade", "deepest_cut")
 
 RUN_DTYPE = np.dtype([
     ("V0", "f8"), ("Omega0", "f8"),                     # top-drive feed m/s, speed rad/s
@@ -34,6 +35,7 @@ RUN_DTYPE = np.dtype([
     ("waveform", "i8"), ("law", "i8"), ("axial_imposed", "i8"), ("torsional_imposed", "i8"),
     ("dt", "f8"), ("n_steps", "i8"), ("stride", "i8"), ("n_transient", "i8"),
     ("stick_threshold", "f8"),
+    ("passes", "i8"),  # blade paths searched for the surface: 1 (paper) or deepest_cut_passes
 ])
 
 # diagnostics written by every right-hand-side call (index into ``diag``)

@@ -14,11 +14,12 @@ uses c_a0 (it is c_0t).
 
 Depth of cut (Eq. 13-14): ``d = u_b(t) - u_b(t - tau)`` with ``theta_b(t) - theta_b(t - tau) =
 2 pi / N``, read from the angle-indexed history (``numerics.history``) at every call, RK4 stages
-included. ``tau`` itself is ``t - T(theta_b - 2 pi / N)``.
+included. ``tau`` itself is ``t - T(theta_b - 2 pi / N)``. With ``delay_rule = "deepest_cut"`` the
+reference is the deepest of the last ``deepest_cut_passes`` blade paths at the bit's angle.
 """
 import math
 
-from cpd_sweep.numerics.history import history_lookup
+from cpd_sweep.numerics.history import history_lookup_deepest
 from cpd_sweep.numerics.jit import njit, njit_inline
 from cpd_sweep.physics.bit_rock import bit_rock_force
 from cpd_sweep.physics.impact import waveform
@@ -69,7 +70,9 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
     du, dv, dth, dom = dx
     n = u.size
     b = n - 1
-    u_prev, t_prev = history_lookup(hist, meta, th[b] - 2.0 * math.pi / p.N)
+    # the surface under the bit: the previous blade's path (the paper's rule, passes = 1) or
+    # the deepest of the last `passes` blade paths (the hole bottom after a bounce)
+    u_prev, t_prev = history_lookup_deepest(hist, meta, th[b], 2.0 * math.pi / p.N, p.passes)
     doc = u[b] - u_prev
     wob, tob = 0.0, 0.0
     if p.law == 1:
