@@ -74,28 +74,28 @@ def plot_study(ds: xr.Dataset, x: str | None = None, hue: str | None = None, tab
 
 
 def plot_traces(ds: xr.Dataset, along: str | None = None):
-    """Bit axial velocity and rotary speed (rpm) over time, one line per point of ``along``
-    (the one non-time dimension, if any). Returns the figure."""
+    """Bit axial velocity and rotary speed (rpm) over time, one column per point of ``along``
+    (the one non-time dimension, if any; columns, because the impact oscillation would hide
+    one line behind the other). Returns the figure."""
     plt = _pyplot()
     others = [d for d in ds["bit_rotary_speed"].dims if d != "time"]
     if len(others) > 1:
         raise ValueError(f"plot_traces needs at most one dimension besides time, got {others}")
     along = along or (others[0] if others else None)
-    fig, axes = plt.subplots(len(TRACE_PANELS), 1, figsize=(10, 6), sharex=True,
-                             constrained_layout=True)
-    for ax, name in zip(axes, TRACE_PANELS):
-        var = ds[name]
-        scale, units = (RAD_S_TO_RPM, "rpm") if name == "bit_rotary_speed" else (1.0, None)
-        groups = [(None, var)] if along is None else \
-            [(v, var.sel({along: v})) for v in ds[along].values]
-        for v, line in groups:
-            ax.plot(ds["time"].values, line.values * scale, lw=0.8,
-                    label=None if v is None else f"{along} = {v}")
-        text = var.attrs.get("long_name", name)
-        ax.set_ylabel(f"{text} [{units or var.attrs.get('units', '')}]")
-        if along is not None:
-            ax.legend(fontsize="small")
-    axes[-1].set_xlabel(label(ds["time"], "time"))
+    points = [None] if along is None else list(ds[along].values)
+    fig, axes = plt.subplots(len(TRACE_PANELS), len(points), figsize=(5 + 4 * len(points), 6),
+                             sharex=True, sharey="row", squeeze=False, constrained_layout=True)
+    for col, point in enumerate(points):
+        for row, name in enumerate(TRACE_PANELS):
+            ax, var = axes[row, col], ds[name]
+            line = var if point is None else var.sel({along: point})
+            scale, units = (RAD_S_TO_RPM, "rpm") if name == "bit_rotary_speed" else \
+                (1.0, var.attrs.get("units", ""))
+            ax.plot(ds["time"].values, line.values * scale, lw=0.6)
+            ax.set_ylabel(f"{var.attrs.get('long_name', name)} [{units}]")
+            if point is not None and row == 0:
+                ax.set_title(f"{along} = {point}")
+        axes[-1, col].set_xlabel(label(ds["time"], "time"))
     fig.suptitle(ds.attrs.get("title", ""))
     return fig
 

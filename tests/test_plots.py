@@ -41,8 +41,10 @@ def test_files_render_to_png(tmp_path):
                     coords={"time": ("time", t, {"units": "s", "long_name": "time"}),
                             "mode": ["none", "cpd"]})
     fig = plot_traces(tr)
-    assert fig.axes[1].get_ylabel() == "bit rotary speed [rpm]"
-    assert fig.axes[1].lines[0].get_ydata()[0] == pytest.approx(120.0, rel=1e-4)
+    speed = [ax for ax in fig.axes if ax.get_ylabel() == "bit rotary speed [rpm]"]
+    assert len(speed) == 2  # one column per mode
+    assert speed[0].lines[0].get_ydata()[0] == pytest.approx(120.0, rel=1e-4)
+    assert [ax.get_title() for ax in fig.axes if ax.get_title()] == ["mode = none", "mode = cpd"]
     tr.to_netcdf(tmp_path / "t.nc")
     assert plot_file(tmp_path / "t.nc", tmp_path / "t.png").stat().st_size > 1000
 
