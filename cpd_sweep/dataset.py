@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import datetime
+import os
 import platform
 import subprocess
 from importlib import metadata
@@ -45,6 +46,17 @@ def git_commit() -> str:
         return "unknown"
 
 
+def host_cpu() -> str:
+    """The CPU model and logical CPU count of this machine."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} logical CPUs"
+    except OSError:
+        pass
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} logical CPUs"
+
+
 def provenance_attrs() -> dict:
     """Global attributes every result file carries."""
     return {
@@ -52,7 +64,8 @@ def provenance_attrs() -> dict:
         "source": "cpd_sweep drill-string model (lumped chain, Detournay-Defourny law, RK4)",
         "package_versions": package_versions(),
         "git_commit": git_commit(),
-        "host": f"{platform.node()} {platform.machine()} {platform.processor()}".strip(),
+        "host": f"{platform.node()} {platform.machine()}",
+        "host_cpu": host_cpu(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
 

@@ -1,8 +1,8 @@
 """NetCDF output: compression, float32 traces where asked, and atomic replacement.
 
 A result file is written to a temporary name in the target folder, flushed, and moved over the
-target with ``os.replace`` (atomic on POSIX), so a run that fails or is killed never leaves a
-partial file over an existing one.
+target with ``os.replace`` (atomic on POSIX), and the folder is synced so the rename survives a
+crash: a run that fails or is killed never leaves a partial file over an existing one.
 """
 from __future__ import annotations
 
@@ -26,8 +26,22 @@ def encoding_for(ds: xr.Dataset, float32: bool = False) -> dict:
     return enc
 
 
+def fsync_dir(path: Path) -> None:
+    """Make a rename in ``path`` durable (POSIX); a no-op where directories cannot be opened."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
-    """Write ``ds`` to ``path`` atomically (temporary file + ``os.replace``)."""
+    """Write ``ds`` to ``path`` atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
@@ -38,6 +52,7 @@ def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> 
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+        fsync_dir(path.parent)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

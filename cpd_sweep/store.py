@@ -8,8 +8,6 @@ previous file, or the complete new one. The journal is removed only after that.
 """
 from __future__ import annotations
 
-import os
-import platform
 from pathlib import Path
 
 import numpy as np
@@ -41,30 +39,6 @@ def header_for(sweep) -> dict:
             "n_points": sweep.grid.size, "shape": list(sweep.grid.shape),
             "summary_names": list(SUMMARY_NAMES), "trace_names": list(out.traces),
             "n_time": n_time}
-
-
-def fsync_dir(path: Path) -> None:
-    """Make a rename in ``path`` durable (POSIX); a no-op where directories cannot be opened."""
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def _host_cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} logical CPUs"
-    except OSError:
-        pass
-    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} logical CPUs"
 
 
 def _attrs(var, **extra) -> dict:
@@ -158,7 +132,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
                    f"dt_safety={solver.dt_safety}, history_resolution="
                    f"{solver.history_resolution}, history_sectors={solver.history_sectors}"),
         "output": f"traces={','.join(out.traces) or 'none'}, stride={out.stride} steps",
-        "host_cpu": _host_cpu(), "n_points": n,
+        "n_points": n,
         **{f"n_{k}": v for k, v in counts.items()},
         "history": history,
     })
@@ -166,10 +140,8 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
 
 
 def write_results(ds: xr.Dataset, out: str | Path) -> Path:
-    """Write the final file atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
-    path = write_netcdf(ds, out, float32=True)
-    fsync_dir(path.parent)
-    return path
+    """Write the final file atomically (``io.write_netcdf``), traces as float32."""
+    return write_netcdf(ds, out, float32=True)
 
 
 def read_partial(out: str | Path, sweep) -> xr.Dataset:
