@@ -12,7 +12,6 @@ with the cache the cold run left; both include the imports.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -32,6 +31,8 @@ CASE = {"axial_impact_amplitude": 5e3, "torsional_impact_amplitude": 1000.0,
 # the bit never sticks (omega_b >= 11 rad/s) and the depth of cut stays positive.
 ELEMENT_LENGTHS = {41: 50.0, 81: 25.0, 161: 12.5, 321: 6.25, 641: 3.125}
 SIZES = (81, 161, 321)
+
+from report import save_json  # noqa: E402  (benchmarks/ is on sys.path)
 
 
 def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None = None,
@@ -147,9 +148,7 @@ def main(argv=None) -> dict:
     for r in result["runs"]:
         print(f"| {r['nodes']} | {r['states']} | {r['steps_per_s']:.3g} | "
               f"{r['ns_per_state_step']:.2f} | {r['min_s']:.3f}..{r['max_s']:.3f} |")
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(result, fh, indent=2)
+    save_json(result, args.json)
     return result
 
 

@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -36,6 +35,8 @@ RHS_PER_NODE_CHANNEL = {"loads": 11, "stores": 3, "flops": 8}
 # rk4_combine (1 per step) y += c (k1 + 2 (k2 + k3) + k4): 5 loads, 1 store, 6 flops.
 STAGE = {"loads": 2, "stores": 1, "flops": 2}
 COMBINE = {"loads": 5, "stores": 1, "flops": 6}
+
+from report import print_and_save  # noqa: E402  (benchmarks/ is on sys.path)
 
 
 def step_counts() -> dict:
@@ -119,11 +120,7 @@ def main(argv=None) -> dict:
     counts, triad, dgemm = step_counts(), triad_bandwidth(), dgemm_rate()
     result = {"counts": counts, "triad": triad, "dgemm": dgemm,
               "bounds": bounds(counts, triad, dgemm)}
-    print(json.dumps(result, indent=1))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(result, fh, indent=2)
-    return result
+    return print_and_save(result, args.json)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,8 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ONE_THREAD = {v: "1" for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 
+from report import print_and_save  # noqa: E402  (benchmarks/ is on sys.path)
+
 
 def _vm(key: str) -> int:
     """A ``/proc/self/status`` memory figure in bytes (VmRSS, VmHWM)."""
@@ -130,11 +132,7 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     result = {"element_length": element_length_scaling(args.quick),
               "memory": memory(args.quick)}
-    print(json.dumps(result, indent=1))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(result, fh, indent=2)
-    return result
+    return print_and_save(result, args.json)
 
 
 if __name__ == "__main__":
