@@ -25,16 +25,19 @@ from pathlib import Path
 
 import numpy as np
 
+from cpd_sweep.model import Status
+
 MAGIC = b"CPJ1"
 FRAME = struct.Struct("<4scII")  # magic, kind (H header, E event, P point), length, crc32
+
 SYNC_INTERVAL = 1.0  # s between fsyncs of the journal
 
 
 class PointStatus(enum.IntEnum):
     """Outcome of one grid point; 0 and 1 are the kernel's :class:`cpd_sweep.model.Status`."""
 
-    ok = 0
-    non_finite = 1
+    ok = int(Status.ok)  # the kernel's codes, so they can never drift apart
+    non_finite = int(Status.non_finite)
     failed = 2    # run_point raised (e.g. dt above this point's stability limit)
     pending = 3   # not computed yet (only in partial files, see read_partial)
 
