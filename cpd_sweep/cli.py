@@ -5,6 +5,7 @@
     python -m cpd_sweep sweep FILE.toml [options]   # a [sweep] file only
     python -m cpd_sweep plot RESULTS.nc [-o PNG]    # a figure of a result file
     python -m cpd_sweep calibrate FILE.toml [-o DIR] [--scheduler S]   # fit free parameters
+    python -m cpd_sweep compare [RESULTS_DIR] [-o FILE.md]   # our results vs the paper's claims
 
 A case file writes one run (``results/<file stem>.nc``); a sweep file writes one file over the
 grid (``results/<sweep name>.nc``). Exit codes: 0 every point ok, 1 some point failed or went
@@ -19,7 +20,7 @@ import time
 import tomllib
 from pathlib import Path
 
-COMMANDS = ("run", "sweep", "plot", "calibrate")
+COMMANDS = ("run", "sweep", "plot", "calibrate", "compare")
 SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size")
 
 
@@ -68,6 +69,12 @@ def _parser() -> argparse.ArgumentParser:
                         "tcp://host:port")
     p.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p = sub.add_parser("compare", help="the paper's claims against results/figNN.nc "
+                                       "(cpd_sweep/paper.py)")
+    p.add_argument("folder", type=Path, nargs="?", default=Path("results"),
+                   help="folder of the figure studies' results (default: results/)")
+    p.add_argument("-o", "--output", type=Path, default=None,
+                   help="also write the markdown table to this file")
     return ap
 
 
@@ -81,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
         return _plot(args)
     if args.command == "calibrate":
         return _calibrate(args)
+    if args.command == "compare":
+        return _compare(args)
     try:
         doc = tomllib.loads(args.file.read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
@@ -215,6 +224,19 @@ def _calibrate(args) -> int:
     print(res.table())
     print(f"-> {res.nc_path}\n-> {res.preset_path}")
     return 0 if res.within.all() else 1
+
+
+def _compare(args) -> int:
+    from cpd_sweep import paper
+    if not args.folder.is_dir():
+        print(f"error: {args.folder}: not a folder", file=sys.stderr)
+        return 2
+    table = paper.markdown(paper.report(args.folder))
+    print(table)
+    if args.output:
+        args.output.write_text(table + "\n")
+        print(f"-> {args.output}", file=sys.stderr)
+    return 0
 
 
 def _plot(args) -> int:

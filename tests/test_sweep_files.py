@@ -164,17 +164,17 @@ def test_dry_run_prints_size_cost_and_runs_nothing(tmp_path, capsys, monkeypatch
 MODE = {"axial_impact_amplitude": (0.0, 5e3), "torsional_impact_amplitude": (0.0, 1000.0),
         "impact_frequency": (20.0, 20.0)}
 SHIPPED = {
-    "fig05": ("hard", {"rotary_speed_rpm": (120.0,)}),
-    "fig07_08": ("soft", {"mode": ("none", "cpd")}),
-    "fig09_10": ("hard", {"mode": ("none", "cpd")}),
-    "fig11": ("hard", {"axial_impact_amplitude": (0.0, 2.5e3, 5e3, 7.5e3, 10e3),
+    "fig05": ("paper", {"rotary_speed_rpm": (120.0,)}),
+    "fig07_08": ("paper", {"mode": ("none", "cpd")}),
+    "fig09_10": ("paper", {"mode": ("none", "cpd")}),
+    "fig11": ("paper", {"axial_impact_amplitude": (0.0, 2.5e3, 5e3, 7.5e3, 10e3),
                        "torsional_impact_amplitude": (0.0, 500.0, 1000.0)}),
-    "fig12": ("hard", {"torsional_impact_amplitude": (0.0, 250.0, 500.0, 750.0, 1000.0),
+    "fig12": ("paper", {"torsional_impact_amplitude": (0.0, 250.0, 500.0, 750.0, 1000.0),
                        "axial_impact_amplitude": (0.0, 5e3, 10e3)}),
-    "fig13": ("hard", {"impact_frequency": (10.0, 20.0, 30.0, 40.0, 50.0)}),
-    "fig14": ("hard", {"intrinsic_specific_energy": (100e6, 110e6, 120e6, 130e6, 140e6),
+    "fig13": ("paper", {"impact_frequency": (10.0, 20.0, 30.0, 40.0, 50.0)}),
+    "fig14": ("paper", {"intrinsic_specific_energy": (100e6, 110e6, 120e6, 130e6, 140e6),
                        "mode": ("none", "cpd")}),
-    "fig15": ("hard", {"pipe_length": (800.0, 1300.0, 1800.0, 2300.0, 2800.0),
+    "fig15": ("paper", {"pipe_length": (800.0, 1300.0, 1800.0, 2300.0, 2800.0),
                        "mode": ("none", "cpd")}),
 }
 
@@ -190,7 +190,8 @@ def test_shipped_sweep_matches_the_paper(name, capsys):
     preset, axes = SHIPPED[name]
     assert s.name == name and s.preset == preset
     assert {a.name: a.values for a in s.grid.axes} == axes
-    assert (s.solver.dt, s.solver.t_end, s.solver.t_transient) == (1e-4, 60.0, 30.0)
+    # a 30 s window as in the paper, after the ~120 s growth from the steady start
+    assert (s.solver.dt, s.solver.t_end, s.solver.t_transient) == (1e-4, 180.0, 150.0)
     from cpd_sweep.config import merged_params
     for i in range(s.grid.size):
         p = merged_params(s.preset, s.grid.overrides(i))
@@ -206,6 +207,9 @@ def test_shipped_sweep_matches_the_paper(name, capsys):
             assert p.impact_frequency == 20.0
         if name == "fig14":
             assert p.contact_stress == p.intrinsic_specific_energy
+        else:  # Sec. 4.1.1 soft rock, else the Sec. 4.1.2 hard rock
+            rock = 50e6 if name == "fig07_08" else 120e6
+            assert p.contact_stress == p.intrinsic_specific_energy == rock
         if name == "fig15":
             assert p.collar_length == 200.0 and p.element_length == 25.0
         if name == "fig05":
@@ -217,6 +221,6 @@ def test_shipped_sweep_matches_the_paper(name, capsys):
     assert f"grid: {s.grid.size} points" in out and "will fail" not in out
     if name == "fig15":  # pipe length changes the number of 25 m elements
         assert "nodes 41-121" in out
-    n_steps = math.ceil(60.0 / 1e-4 - 1e-9)
+    n_steps = math.ceil(180.0 / 1e-4 - 1e-9)
     assert f"cost: {n_steps * s.grid.size:.4g} steps" in out
     assert np.prod([len(v) for v in axes.values()]) == s.grid.size
