@@ -3,7 +3,7 @@
     python -m cpd_sweep FILE.toml [options]         # a [sweep] file or a [case] file
     python -m cpd_sweep run FILE.toml [options]     # the same
     python -m cpd_sweep sweep FILE.toml [options]   # a [sweep] file only
-    python -m cpd_sweep plot RESULTS.nc [-o PNG]    # a figure of a result file
+    python -m cpd_sweep plot RESULTS.nc [-o PNG|DIR]   # a figure of a result file
     python -m cpd_sweep calibrate FILE.toml [-o DIR] [--scheduler S]   # fit free parameters
     python -m cpd_sweep compare [RESULTS_DIR] [-o FILE.md]   # our results vs the paper's claims
 
@@ -58,7 +58,8 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plot", help="plot a result file to PNG (needs matplotlib: the plot extra)")
     p.add_argument("file", type=Path, help="NetCDF result file of a case or a sweep")
     p.add_argument("-o", "--output", type=Path, default=None,
-                   help="PNG path (default: the result file with .png)")
+                   help="PNG path, or a directory for DIR/<result stem>.png (default: the result "
+                        "file with .png)")
     p = sub.add_parser("calibrate", help="fit free parameters to targets (docs/calibration.md)")
     p.add_argument("file", type=Path, help="TOML file with [calibration], [free.*], [[target]]")
     p.add_argument("-o", "--output", type=Path, default=Path("results"),

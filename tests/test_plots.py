@@ -1,10 +1,18 @@
-"""Figures: a parameter study and traces render to PNG with unit-bearing labels."""
+"""Figures: parameter studies and traces render to PNG with unit-bearing labels in display
+units (rpm, rev, MPa, kN), every panel the file holds, and no label outside the figure."""
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 import xarray as xr
 
 pytest.importorskip("matplotlib")
 from cpd_sweep.plots import plot_file, plot_study, plot_traces  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+ALL_TRACES = ["bit_axial_velocity", "bit_rotary_speed", "bit_axial_displacement", "bit_angle",
+              "weight_on_bit", "torque_on_bit"]
 
 
 def study():
@@ -21,17 +29,142 @@ def study():
                       attrs={"title": "fig11"})
 
 
-def test_study_labels_carry_units(tmp_path):
+def tiny_sweep(study_name: str, out: Path, traces=None) -> Path:
+    """Run ``sweeps/<study_name>.toml`` for 0.5 s (synchronous) into ``out``; ``traces``
+    replaces the file's trace list."""
+    from cpd_sweep.sweep import execute
+    from cpd_sweep.sweepfile import parse_sweep
+    path = ROOT / "sweeps" / f"{study_name}.toml"
+    text = path.read_text()
+    for key, value in (("t_end", "0.5"), ("t_transient", "0.25")):
+        text, n = re.subn(rf"(?m)^{key}\s*=.*$", f"{key} = {value}", text)
+        assert n == 1
+    if traces is not None:
+        text, n = re.subn(r"(?m)^traces\s*=.*$", f"traces = {traces!r}".replace("'", '"'), text)
+        assert n == 1
+    execute(parse_sweep(text, str(path)), out, scheduler="synchronous", quiet=True)
+    return out
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """Small real result files: fig07_08 with every plotted trace, fig05 (speeds, forces of one
+    point) and the fig14 rock-strength study."""
+    d = tmp_path_factory.mktemp("results")
+    return {"fig07_08": tiny_sweep("fig07_08", d / "fig07_08.nc", ALL_TRACES),
+            "fig05": tiny_sweep("fig05", d / "fig05.nc"),
+            "fig14": tiny_sweep("fig14", d / "fig14.nc")}
+
+
+def ylabel(ax) -> str:
+    return ax.get_ylabel().replace("\n", " ")
+
+
+def panels(fig, pattern: str):
+    return [ax for ax in fig.axes if re.search(pattern, ylabel(ax))]
+
+
+def assert_nothing_clipped(fig):
+    """Every axis label, title and the suptitle lie inside the figure, and no two y-labels
+    (nor a y-label and the suptitle) overlap."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    page = fig.bbox
+    texts = [t for ax in fig.axes for t in (ax.xaxis.label, ax.yaxis.label, ax.title)
+             if t.get_text()] + [fig._suptitle]
+    for text in texts:
+        box = text.get_window_extent(renderer)
+        assert box.x0 >= page.x0 - 1 and box.x1 <= page.x1 + 1, text.get_text()
+        assert box.y0 >= page.y0 - 1 and box.y1 <= page.y1 + 1, text.get_text()
+    boxes = [ax.yaxis.label.get_window_extent(renderer) for ax in fig.axes
+             if ax.get_ylabel()] + [fig._suptitle.get_window_extent(renderer)]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            assert not a.overlaps(b), (a, b)
+
+
+def test_study_labels_carry_units():
     fig = plot_study(study())
-    assert fig.axes[0].get_xlabel() == "axial impact load amplitude Fa [N]"
+    assert fig.axes[0].get_xlabel() == "axial impact load amplitude Fa [kN]"  # N -> kN
+    assert list(fig.axes[0].lines[0].get_xdata()) == [0.0, 5.0, 10.0]
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == [
-        "torsional_impact_amplitude = 0.0 N m", "torsional_impact_amplitude = 1000.0 N m"]
+        "torsional_impact_amplitude = 0 kN m", "torsional_impact_amplitude = 1 kN m"]
     assert len(fig.axes[0].lines) == 2
+    assert ylabel(fig.axes[0]) == "Sa, RMS bit axial acceleration [g]"
+    assert ylabel(fig.axes[1]).startswith("S1, ")
+    assert_nothing_clipped(fig)
+
+
+def test_small_forces_stay_in_newton():
+    fa = ("axial_impact_amplitude", [0.0, 250.0, 500.0], {"units": "N", "long_name": "Fa"})
+    ds = study().assign_coords(axial_impact_amplitude=fa)
+    assert plot_study(ds).axes[0].get_xlabel() == "Fa [N]"
+
+
+def test_rock_strength_study_in_mpa(results):
+    """Fig. 14 sweeps intrinsic_specific_energy in Pa: the axis shows 100-140 MPa, no 1e8."""
+    with xr.open_dataset(results["fig14"]) as ds:
+        fig = plot_study(ds)
+    for ax in fig.axes:
+        assert ax.get_xlabel() == "rock intrinsic specific energy epsilon [MPa]"
+        assert ax.lines[0].get_xdata() == pytest.approx([100, 110, 120, 130, 140])
+        assert ax.xaxis.get_major_formatter().get_offset() == ""  # drawn by _fit_labels
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == ["mode = none",
+                                                                      "mode = cpd"]
+    assert_nothing_clipped(fig)
+
+
+def test_traces_show_every_panel_with_units(results):
+    with xr.open_dataset(results["fig07_08"]) as ds:
+        fig = plot_traces(ds)
+        speed_rpm = ds["bit_rotary_speed"].sel(mode="cpd").values * 60 / (2 * np.pi)
+        u = ds["bit_axial_displacement"].values
+        turns = ds["bit_angle"].values / (2 * np.pi)
+        wob, tob = (float(abs(ds[n]).max()) for n in ("weight_on_bit", "torque_on_bit"))
+    assert wob >= 1e3 > tob  # soft rock: kN, but the torque stays below 1 kN m
+    labels = [ylabel(ax) for ax in fig.axes if ax.get_ylabel()]
+    assert labels == ["bit rotary speed [rpm]",
+                      "bit axial velocity (positive downward) [m s-1]",
+                      "bit axial displacement (positive downward), since t = 0 s [m]",
+                      "bit angle, since t = 0 s [rev]",
+                      "weight on bit (bit-rock axial force) [kN]",
+                      "torque on bit (bit-rock torque) [N m]"]
+    assert [ax.get_title() for ax in fig.axes if ax.get_title()] == ["mode = none", "mode = cpd"]
+    # speeds and forces: one column per mode (shared y); displacements: one axis, both modes
+    assert len(fig.axes) == 4 * 2 + 2
+    speed = panels(fig, r"^bit rotary speed")[0]
+    cpd_speed = [ax for ax in fig.axes if ax.get_shared_y_axes().joined(ax, speed)
+                 and ax is not speed][0]
+    assert cpd_speed.lines[0].get_ydata() == pytest.approx(speed_rpm, rel=1e-6)
+    (disp,) = panels(fig, r"^bit axial displacement")
+    assert [line.get_label() for line in disp.lines] == ["mode = none", "mode = cpd"]
+    assert disp.lines[1].get_ydata() == pytest.approx(u[1] - u[1, 0], abs=1e-9)
+    (angle,) = panels(fig, r"^bit angle")
+    assert angle.lines[0].get_ydata() == pytest.approx(turns[0] - turns[0, 0], abs=1e-6)
+    assert len(angle.lines) == 2
+    assert_nothing_clipped(fig)
+
+
+def test_trace_forces_in_kilonewton(results):
+    with xr.open_dataset(results["fig05"]) as ds:
+        fig = plot_traces(ds)
+        wob = ds["weight_on_bit"].values.ravel()
+        tob = ds["torque_on_bit"].values.ravel()
+    assert wob.max() >= 1e3 and tob.max() >= 1e3  # the kN rule applies to this file
+    labels = [ylabel(ax) for ax in fig.axes]
+    assert labels == ["bit rotary speed [rpm]", "bit axial velocity (positive downward) [m s-1]",
+                      "weight on bit (bit-rock axial force) [kN]",
+                      "torque on bit (bit-rock torque) [kN m]"]  # no displacements stored
+    assert panels(fig, r"\[kN\]$")[0].lines[0].get_ydata() == pytest.approx(wob / 1e3, rel=1e-6)
+    assert panels(fig, r"\[kN m\]$")[0].lines[0].get_ydata() == pytest.approx(tob / 1e3,
+                                                                             rel=1e-6)
+    assert_nothing_clipped(fig)
 
 
 def test_files_render_to_png(tmp_path):
     study().to_netcdf(tmp_path / "s.nc")
     png = plot_file(tmp_path / "s.nc")
+    assert png == tmp_path / "s.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     t = np.linspace(0, 1, 50)
     tr = xr.Dataset({"bit_rotary_speed": (("mode", "time"), np.ones((2, 50)) * 12.566,
@@ -41,19 +174,30 @@ def test_files_render_to_png(tmp_path):
                     coords={"time": ("time", t, {"units": "s", "long_name": "time"}),
                             "mode": ["none", "cpd"]})
     fig = plot_traces(tr)
-    speed = [ax for ax in fig.axes if ax.get_ylabel() == "bit rotary speed [rpm]"]
-    assert len(speed) == 2  # one column per mode
+    assert len(fig.axes) == 4  # two panels x one column per mode
+    speed = panels(fig, r"^bit rotary speed \[rpm\]$")
+    assert len(speed) == 1  # labelled in the first column, the row shares its y axis
     assert speed[0].lines[0].get_ydata()[0] == pytest.approx(120.0, rel=1e-4)
     assert [ax.get_title() for ax in fig.axes if ax.get_title()] == ["mode = none", "mode = cpd"]
     tr.to_netcdf(tmp_path / "t.nc")
     assert plot_file(tmp_path / "t.nc", tmp_path / "t.png").stat().st_size > 1000
 
 
+def test_plot_file_into_a_directory(tmp_path):
+    study().to_netcdf(tmp_path / "fig11.nc")
+    new = tmp_path / "figures"  # not there yet, no suffix: a directory
+    assert plot_file(tmp_path / "fig11.nc", new) == new / "fig11.png"
+    assert (new / "fig11.png").read_bytes()[:4] == b"\x89PNG"
+    assert plot_file(tmp_path / "fig11.nc", str(new) + "/") == new / "fig11.png"  # existing
+
+
 def test_cli_plot(tmp_path):
     import subprocess
     import sys
     study().to_netcdf(tmp_path / "s.nc")
-    proc = subprocess.run([sys.executable, "-m", "cpd_sweep", "plot", str(tmp_path / "s.nc"),
-                           "-o", str(tmp_path / "fig.png")], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
+    for out, png in (("fig.png", "fig.png"), ("figures/", "figures/s.png")):
+        proc = subprocess.run([sys.executable, "-m", "cpd_sweep", "plot", str(tmp_path / "s.nc"),
+                               "-o", str(tmp_path / out)], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
+        assert proc.stderr.strip() == f"-> {tmp_path / png}"
