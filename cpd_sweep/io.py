@@ -40,6 +40,12 @@ def fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
     path = Path(path)
@@ -51,6 +57,7 @@ def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> 
                      encoding=encoding_for(ds, float32))
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result file is a plain file
         os.replace(tmp, path)
         fsync_dir(path.parent)
     except BaseException:

@@ -116,3 +116,17 @@ S2 = {{thresholds = [0.0, 0.0, 1.0, 2.0, 5.0, 10.0, 15.0, 20.0]}}
     case.write_text(user.replace("bands = [", "bands = [\"calm\", "))
     with pytest.raises(ValueError, match="severity.bands"):
         run_case(case, tmp_path / "c.nc")
+
+
+def test_result_files_get_the_usual_permissions(tmp_path):
+    """The atomic writer's temporary file is private (mkstemp, 0600); the final file must
+    not be: it gets 0666 less the umask, like any file the user creates."""
+    import os
+
+    from cpd_sweep.io import write_netcdf
+    old = os.umask(0o022)
+    try:
+        path = write_netcdf(xr.Dataset({"x": ("t", np.arange(3.0))}), tmp_path / "a.nc")
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == 0o644

@@ -190,8 +190,10 @@ def test_shipped_sweep_matches_the_paper(name, capsys):
     preset, axes = SHIPPED[name]
     assert s.name == name and s.preset == preset
     assert {a.name: a.values for a in s.grid.axes} == axes
-    # a 30 s window as in the paper, after the ~120 s growth from the steady start
-    assert (s.solver.dt, s.solver.t_end, s.solver.t_transient) == (1e-4, 180.0, 150.0)
+    # a 30 s window as in the paper: on the grown state of the steady start (200-500 s), or
+    # for fig05 (from rest) after the start-up
+    t_end = 180.0 if name == "fig05" else 600.0
+    assert (s.solver.dt, s.solver.t_end, s.solver.t_transient) == (1e-4, t_end, t_end - 30.0)
     from cpd_sweep.config import merged_params
     for i in range(s.grid.size):
         p = merged_params(s.preset, s.grid.overrides(i))
@@ -221,6 +223,6 @@ def test_shipped_sweep_matches_the_paper(name, capsys):
     assert f"grid: {s.grid.size} points" in out and "will fail" not in out
     if name == "fig15":  # pipe length changes the number of 25 m elements
         assert "nodes 41-121" in out
-    n_steps = math.ceil(180.0 / 1e-4 - 1e-9)
+    n_steps = math.ceil(t_end / 1e-4 - 1e-9)
     assert f"cost: {n_steps * s.grid.size:.4g} steps" in out
     assert np.prod([len(v) for v in axes.values()]) == s.grid.size
