@@ -60,6 +60,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="PNG path, or a directory for DIR/<result stem>.png (default: the result "
                         "file with .png)")
+    p.add_argument("--time", default="analysis", metavar="analysis|all|START:END",
+                   help="time span of trace plots [s]: the summaries' window (default), the "
+                        "whole record, or START:END")
     p = sub.add_parser("calibrate", help="fit free parameters to targets (docs/calibration.md)")
     p.add_argument("file", type=Path, help="TOML file with [calibration], [free.*], [[target]]")
     p.add_argument("-o", "--output", type=Path, default=Path("results"),
@@ -243,7 +246,15 @@ def _compare(args) -> int:
 def _plot(args) -> int:
     try:
         from cpd_sweep.plots import plot_file
-        out = plot_file(args.file, args.output)
+        window = args.time
+        if window not in ("analysis", "all"):
+            try:
+                window = tuple(float(v) for v in window.split(":"))
+                assert len(window) == 2
+            except (ValueError, AssertionError):
+                raise ValueError(f"--time {args.time}: must be analysis, all or START:END "
+                                 "in seconds, e.g. 570:600") from None
+        out = plot_file(args.file, args.output, window)
     except ImportError as exc:
         print(f"error: plotting needs matplotlib (pip install -e '.[plot]'): {exc}",
               file=sys.stderr)

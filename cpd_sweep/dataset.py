@@ -103,6 +103,7 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
                    f"t_transient={solver.t_transient} s, output stride={output.stride}, "
                    f"history_resolution={solver.history_resolution}, "
                    f"history_sectors={solver.history_sectors}"),
+        "t_transient": float(solver.t_transient),  # s: start of the summaries' window
         "dt": result.dt,
         "n_nodes": result.n_nodes,
         "history_out_of_range": result.history_out_of_range,

@@ -266,15 +266,39 @@ def _output_path(path: Path, out: str | Path | None) -> Path:
     return out
 
 
-def plot_file(path: str | Path, out: str | Path | None = None) -> Path:
+def time_window(ds: xr.Dataset, window="analysis") -> tuple[float, float]:
+    """The time span [s] to draw: ``"analysis"`` (the summaries' window, from the file's
+    ``t_transient`` attribute to the end; the whole record in files without it), ``"all"``,
+    or ``(start, end)``."""
+    t = ds["time"].values
+    if window == "all":
+        return float(t[0]), float(t[-1])
+    if window == "analysis":
+        return float(ds.attrs.get("t_transient", t[0])), float(t[-1])
+    start, end = (float(v) for v in window)
+    if not start < end:
+        raise ValueError(f"time window {start:g}..{end:g} s: start must be before end")
+    if end < t[0] or start > t[-1]:
+        raise ValueError(f"time window {start:g}..{end:g} s lies outside the record "
+                         f"({t[0]:g}..{t[-1]:g} s)")
+    return start, end
+
+
+def plot_file(path: str | Path, out: str | Path | None = None, window="analysis") -> Path:
     """Plot a result file (traces if it has any, else the parameter study) to PNG. ``out``:
     a file path, or a directory for ``<directory>/<result stem>.png`` (created if needed);
-    default: the result file with ``.png``. Returns the path written."""
+    default: the result file with ``.png``. Traces are drawn over ``window``
+    (:func:`time_window`; default the summaries' window, as the paper shows 30 s).
+    Returns the path written."""
     path = Path(path)
     out = _output_path(path, out)
     with xr.open_dataset(path) as ds:
         has_traces = any(n in ds and "time" in ds[n].dims for n in TRACE_PANELS)
-        fig = plot_traces(ds) if has_traces else plot_study(ds)
+        if has_traces:
+            start, end = time_window(ds, window)
+            fig = plot_traces(ds.sel(time=slice(start, end)))
+        else:
+            fig = plot_study(ds)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(out, dpi=120)

@@ -134,6 +134,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         "output": f"traces={','.join(out.traces) or 'none'}, stride={out.stride} steps",
         "n_points": n,
         **{f"n_{k}": v for k, v in counts.items()},
+        "t_transient": float(solver.t_transient),  # s: start of the summaries' window
         "history": history,
     })
     return ds

@@ -201,3 +201,26 @@ def test_cli_plot(tmp_path):
         assert proc.returncode == 0, proc.stderr
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
         assert proc.stderr.strip() == f"-> {tmp_path / png}"
+
+
+def test_traces_default_to_the_summaries_window(results):
+    """The paper shows 30 s windows: trace figures start at the file's t_transient unless
+    asked for the whole record or a span."""
+    from cpd_sweep.plots import time_window
+    with xr.open_dataset(results["fig05"]) as ds:
+        assert ds.attrs["t_transient"] == 0.25
+        t_end = float(ds["time"].values[-1])
+        assert time_window(ds) == (0.25, t_end)
+        assert time_window(ds, "all") == (0.0, t_end)
+        assert time_window(ds, (0.1, 0.2)) == (0.1, 0.2)
+        for bad in ((0.3, 0.2), (5.0, 6.0)):
+            with pytest.raises(ValueError, match="time window"):
+                time_window(ds, bad)
+
+
+def test_cli_plot_time_span(results, tmp_path):
+    from cpd_sweep.cli import main
+    png = tmp_path / "a.png"
+    assert main(["plot", str(results["fig05"]), "-o", str(png), "--time", "0.1:0.2"]) == 0
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    assert main(["plot", str(results["fig05"]), "-o", str(png), "--time", "later"]) == 2
