@@ -302,9 +302,11 @@ class CalibrationResult:
 
 
 def calibrate(cal: Calibration, out_dir: str | Path = "results", *,
-              scheduler: str = "synchronous", workers: int | None = None,
+              scheduler: str = "distributed", workers: int | None = None,
               quiet: bool = True) -> CalibrationResult:
-    """Run the rounds, write ``<name>_calibration.nc`` and the preset ``<name>.toml``."""
+    """Run the rounds, write ``<name>_calibration.nc`` and the preset ``<name>.toml``.
+    ``scheduler`` and ``workers`` as for sweeps (default: a local cluster of 2 workers, one
+    per round); the points, and so the result, do not depend on them."""
     from cpd_sweep.sweep import execute
     from cpd_sweep.sweepfile import parse_sweep
 

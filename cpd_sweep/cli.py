@@ -68,8 +68,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", type=Path, default=Path("results"),
                    help="folder for <name>_calibration.nc and the preset <name>.toml "
                         "(default: results/)")
-    p.add_argument("--scheduler", default="synchronous",
-                   help="synchronous (default), threads, processes, distributed, or "
+    p.add_argument("--scheduler", default="distributed",
+                   help="distributed (default), synchronous, threads, processes, or "
                         "tcp://host:port")
     p.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
