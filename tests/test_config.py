@@ -99,3 +99,24 @@ def test_rpm_alias_and_presets_merge():
     assert c.params.intrinsic_specific_energy == 50e6  # from the preset
     c = case(params="intrinsic_specific_energy = 70e6", preset="soft")
     assert c.params.intrinsic_specific_energy == 70e6  # [params] wins over the preset
+
+
+def test_every_shipped_preset_loads_and_explains_its_values():
+    """Presets are validated like case files, and every value they set carries a rationale
+    (the issue: "each chosen value gets a line of rationale in the preset file")."""
+    import tomllib
+    from importlib import resources
+
+    from cpd_sweep.config import list_presets, merged_params
+    assert {"soft", "hard", "paper", "paper_stickslip"} <= set(list_presets())
+    for name in list_presets():
+        text = (resources.files("cpd_sweep") / "presets" / f"{name}.toml").read_text()
+        values = tomllib.loads(text)["params"]
+        merged_params(name, {})  # raises on a bad key or value
+        lines = {line.split("=")[0].strip(): line for line in text.splitlines()
+                 if "=" in line and not line.lstrip().startswith("#")}
+        for key in values:
+            line = lines[key]
+            explained = "#" in line.split("=", 1)[1]
+            above = text.splitlines()[text.splitlines().index(line) - 1].lstrip()
+            assert explained or above.startswith("#"), f"{name}: {key} has no rationale"

@@ -55,3 +55,17 @@ def test_summaries_match_golden(study, small_results):
             np.testing.assert_allclose(new[var].values.astype(float),
                                        golden[var].values.astype(float), rtol=0.01, atol=1e-4,
                                        err_msg=f"{study}: {var}")
+
+
+def test_stickslip_preset_sticks_and_slips_in_hard_rock():
+    """The rival preset exists for one property the paper reports and `paper` lacks: hard rock
+    without impact, from the steady start, sticks (bit at rest), turns backwards and bounces
+    (docs/validation.md: S1 1.32, 15.7 % stuck, 18.7 % backward at 570-600 s)."""
+    from cpd_sweep.config import merged_params
+    from cpd_sweep.metrics import SUMMARY_NAMES
+    from cpd_sweep.model import Output, Solver, run_point
+    r = run_point(merged_params("paper_stickslip", {}),
+                  Solver(dt=1e-4, t_end=600.0, t_transient=570.0), Output(stride=10))
+    s = dict(zip(SUMMARY_NAMES, r.summary))
+    assert s["S1"] > 1.0 and s["stick_fraction"] > 0.05 and s["S2"] > 5.0
+    assert s["bounce_fraction"] > 0.0
