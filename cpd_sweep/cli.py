@@ -243,18 +243,24 @@ def _compare(args) -> int:
     return 0
 
 
+def _time_span(text: str):
+    """``--time``: "analysis", "all", or "START:END" in seconds -> plots.time_window's form."""
+    if text in ("analysis", "all"):
+        return text
+    parts = text.split(":")
+    try:
+        if len(parts) == 2:
+            return float(parts[0]), float(parts[1])
+    except ValueError:
+        pass
+    raise ValueError(f"--time {text}: must be analysis, all or START:END in seconds, "
+                     "e.g. 570:600")
+
+
 def _plot(args) -> int:
     try:
         from cpd_sweep.plots import plot_file
-        window = args.time
-        if window not in ("analysis", "all"):
-            try:
-                window = tuple(float(v) for v in window.split(":"))
-                assert len(window) == 2
-            except (ValueError, AssertionError):
-                raise ValueError(f"--time {args.time}: must be analysis, all or START:END "
-                                 "in seconds, e.g. 570:600") from None
-        out = plot_file(args.file, args.output, window)
+        out = plot_file(args.file, args.output, _time_span(args.time))
     except ImportError as exc:
         print(f"error: plotting needs matplotlib (pip install -e '.[plot]'): {exc}",
               file=sys.stderr)

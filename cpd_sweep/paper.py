@@ -72,10 +72,10 @@ def _fmt(values) -> str:
 
 # --- claim builders -----------------------------------------------------------------------
 
-def value(var: str, paper_value: float, tolerance: float, scale: float = 1.0, **where):
-    """A number: ``scale * ds[var]`` at ``where`` against ``paper_value`` +- ``tolerance``."""
+def value(var: str, paper_value: float, tolerance: float, **where):
+    """A number: ``ds[var]`` at ``where`` against ``paper_value`` +- ``tolerance``."""
     def evaluate(ds):
-        ours = float(point(ds, **where)[var]) * scale
+        ours = float(point(ds, **where)[var])
         err = abs(ours - paper_value)
         verdict = (REPRODUCED if err <= tolerance else PARTLY if err <= 3 * tolerance else NOT)
         return f"{ours:.4g}", verdict
@@ -156,8 +156,8 @@ def _cpd_sa_above_torsional(ds):
 
 
 def _inflection_grows(ds):
-    where = [turning_index(curve(ds, "S1", FT, **{FA: fa}), trend_tolerance(
-        curve(ds, "S1", FT, **{FA: fa}))) for fa in (0.0, 5e3)]
+    curves = [curve(ds, "S1", FT, **{FA: fa}) for fa in (0.0, 5e3)]
+    where = [turning_index(y, trend_tolerance(y)) for y in curves]
     fts = np.sort(ds[FT].values)
     got = [None if w is None else float(fts[w]) for w in where]
     ours = f"minimum at Ft = {got[0]} (Fa 0), {got[1]} (Fa 5 kN) N m"
