@@ -27,6 +27,7 @@ from os import PathLike
 import numpy as np
 
 from cpd_sweep.metrics import MetricVar
+from cpd_sweep.params import check_keys
 
 INDICES = ("Sa", "S1", "S2")
 BANDS = ("safe", "moderate", "severe")
@@ -122,26 +123,17 @@ class SeverityTable:
         return getattr(self, index_name)
 
 
-def _reject_unknown(key, mapping, allowed):
-    if not isinstance(mapping, dict):
-        raise ValueError(f"{key}: must be a table, got {type(mapping).__name__}")
-    for k in mapping:
-        if k not in allowed:
-            where = f"{key}.{k}" if key else k
-            raise ValueError(f"{where}: unknown key; allowed here: {', '.join(allowed)}")
-
-
 def _from_dict(doc):
-    _reject_unknown("", doc, ("severity", "description"))
+    check_keys(doc, ("severity", "description"), "")
     if "severity" not in doc:
         raise ValueError("severity: missing table")
     sev = doc["severity"]
-    _reject_unknown("severity", sev, INDICES + ("bands",))
+    check_keys(sev, INDICES + ("bands",), "severity.")
     for k in INDICES + ("bands",):
         if k not in sev:
             raise ValueError(f"severity.{k}: missing")
     for name in INDICES:
-        _reject_unknown(f"severity.{name}", sev[name], ("thresholds",))
+        check_keys(sev[name], ("thresholds",), f"severity.{name}.")
         if "thresholds" not in sev[name]:
             raise ValueError(f"severity.{name}.thresholds: missing")
     return SeverityTable(**{n: tuple(sev[n]["thresholds"]) for n in INDICES},
