@@ -215,7 +215,8 @@ def latin_hypercube(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
 
 # --- the sweep text of one round --------------------------------------------------------------
 
-def _toml(v) -> str:
+def toml_value(v) -> str:
+    """A Python value (number, string, bool, list, table) as TOML text."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
@@ -225,9 +226,9 @@ def _toml(v) -> str:
     if isinstance(v, (float, np.floating)):
         return repr(float(v))
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     if isinstance(v, dict):
-        return "{" + ", ".join(f"{k} = {_toml(x)}" for k, x in v.items()) + "}"
+        return "{" + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + "}"
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
@@ -244,20 +245,20 @@ def round_sweep_text(cal: Calibration, round_no: int, labels: list[str],
                      values: np.ndarray) -> str:
     """A sweep file: label axes ``candidate`` (free values) x ``case`` (target runs)."""
     case_labels, zipped = case_table(cal)
-    lines = ["[sweep]", f"name = {_toml(f'{cal.name}_round{round_no}')}",
-             f"description = {_toml(f'calibration {cal.name}, round {round_no}')}"]
+    lines = ["[sweep]", f"name = {toml_value(f'{cal.name}_round{round_no}')}",
+             f"description = {toml_value(f'calibration {cal.name}, round {round_no}')}"]
     if cal.preset:
-        lines.append(f"preset = {_toml(cal.preset)}")
+        lines.append(f"preset = {toml_value(cal.preset)}")
     lines.append("[params]")
-    lines += [f"{k} = {_toml(v)}" for k, v in cal.params.items() if k not in zipped]
-    lines += ["[axes.candidate]", f"labels = {_toml(labels)}"]
-    lines += [f"{fr.name} = {_toml([float(x) for x in values[:, j]])}"
+    lines += [f"{k} = {toml_value(v)}" for k, v in cal.params.items() if k not in zipped]
+    lines += ["[axes.candidate]", f"labels = {toml_value(labels)}"]
+    lines += [f"{fr.name} = {toml_value([float(x) for x in values[:, j]])}"
               for j, fr in enumerate(cal.free)]
     if zipped:
-        lines += ["[axes.case]", f"labels = {_toml(case_labels)}"]
-        lines += [f"{k} = {_toml(v)}" for k, v in zipped.items()]
+        lines += ["[axes.case]", f"labels = {toml_value(case_labels)}"]
+        lines += [f"{k} = {toml_value(v)}" for k, v in zipped.items()]
     lines.append("[solver]")
-    lines += [f"{k} = {_toml(v)}" for k, v in cal.solver_table.items()]
+    lines += [f"{k} = {toml_value(v)}" for k, v in cal.solver_table.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -380,16 +381,16 @@ def preset_text(res: CalibrationResult) -> str:
                                        f"(got {g:.6g}, {'met' if ok else 'NOT met'})"
                                        for t, g, ok in zip(cal.targets, res.best_metrics,
                                                            res.within)),
-             f"description = {_toml(cal.description or f'calibrated preset {cal.name}')}",
+             f"description = {toml_value(cal.description or f'calibrated preset {cal.name}')}",
              "", "[params]"]
     if cal.preset:
         for k, v in preset_values(cal.preset).items():
             if k not in cal.params and k not in res.best:
-                lines.append(f"{k} = {_toml(v)}  # from preset {cal.preset!r}")
+                lines.append(f"{k} = {toml_value(v)}  # from preset {cal.preset!r}")
     for k, v in cal.params.items():
-        lines.append(f"{k} = {_toml(v)}  # fixed in the calibration file")
+        lines.append(f"{k} = {toml_value(v)}  # fixed in the calibration file")
     for fr in cal.free:
-        lines.append(f"{fr.name} = {_toml(res.best[fr.name])}  # calibrated: searched "
+        lines.append(f"{fr.name} = {toml_value(res.best[fr.name])}  # calibrated: searched "
                      f"[{fr.low:g}, {fr.high:g}] {FIELDS[fr.name].units} ({fr.scale}), "
                      f"loss {res.best_loss:.3g}, targets within tolerance: "
                      f"{'yes' if met == len(cal.targets) else 'no'} "

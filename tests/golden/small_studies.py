@@ -13,6 +13,8 @@ import tempfile
 import tomllib
 from pathlib import Path
 
+from cpd_sweep.calibrate import toml_value
+
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = Path(__file__).resolve().parent
 FA, FT = "axial_impact_amplitude", "torsional_impact_amplitude"
@@ -30,18 +32,6 @@ SMALL_AXES = {
 }
 
 
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, list):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    return "{" + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + "}"
-
-
 def _tables(doc: dict, prefix: str = "") -> list[str]:
     """TOML text of a parsed document (tables of tables; values as above)."""
     lines, subtables = [], []
@@ -49,7 +39,7 @@ def _tables(doc: dict, prefix: str = "") -> list[str]:
         (subtables if isinstance(v, dict) and not prefix.startswith("axes.") and
          not (prefix == "output." and k == "reference") else lines).append((k, v))
     out = ([f"[{prefix[:-1]}]"] if prefix and lines else []) + \
-        [f"{k} = {_value(v)}" for k, v in lines]
+        [f"{k} = {toml_value(v)}" for k, v in lines]
     for k, v in subtables:
         out += _tables(v, f"{prefix}{k}.")
     return out
