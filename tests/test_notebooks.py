@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 pytest.importorskip("matplotlib")
+from shipped_sweeps import run_shortened  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
@@ -24,7 +25,7 @@ EXPECTED = {  # notebook -> the studies (sweeps/<study>.toml) it shows
     "fig11_15_parameter_studies.ipynb": ("fig11", "fig12", "fig13", "fig14", "fig15"),
 }
 STUDIES = tuple(s for studies in EXPECTED.values() for s in studies)
-TINY_SOLVER = {"t_end": "1.0", "t_transient": "0.5"}  # s: a few ms of compute per point
+TINY_SOLVER = {"t_end": 1.0, "t_transient": 0.5}  # s: a few ms of compute per point
 TABLE_HEADER = "| § | claim |"
 SIMULATION_CALLS = ("run_point", "simulate", "execute", "run_sweep")
 
@@ -42,25 +43,11 @@ def studies_of(nb: dict) -> tuple[str, ...]:
     return tuple(re.findall(r'open_study\("(\w+)"\)', "\n".join(code_cells(nb))))
 
 
-def tiny(text: str) -> str:
-    """A sweep file's text with a short [solver] run (the keys appear once, in [solver])."""
-    for key, value in TINY_SOLVER.items():
-        text, n = re.subn(rf"(?m)^{key}\s*=.*$", f"{key} = {value}", text)
-        assert n == 1, f"{key} found {n} times"
-    return text
-
-
 @pytest.fixture(scope="module")
 def tiny_results(tmp_path_factory) -> Path:
-    from cpd_sweep.sweep import execute
-    from cpd_sweep.sweepfile import parse_sweep
-
     out = tmp_path_factory.mktemp("results")
     for study in STUDIES:
-        path = ROOT / "sweeps" / f"{study}.toml"
-        sweep = parse_sweep(tiny(path.read_text()), str(path))
-        assert sweep.name == study  # paper.compare looks the claims up by sweep_name
-        execute(sweep, out / f"{study}.nc", scheduler="synchronous", quiet=True)
+        run_shortened(study, out / f"{study}.nc", **TINY_SOLVER)
     return out
 
 

@@ -1,7 +1,6 @@
 """Figures: parameter studies and traces render to PNG with unit-bearing labels in display
 units (rpm, rev, MPa, kN), every panel the file holds, and no label outside the figure."""
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,8 +8,8 @@ import xarray as xr
 
 pytest.importorskip("matplotlib")
 from cpd_sweep.plots import plot_file, plot_study, plot_traces  # noqa: E402
+from shipped_sweeps import run_shortened  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 ALL_TRACES = ["bit_axial_velocity", "bit_rotary_speed", "bit_axial_displacement", "bit_angle",
               "weight_on_bit", "torque_on_bit"]
 
@@ -29,31 +28,14 @@ def study():
                       attrs={"title": "fig11"})
 
 
-def tiny_sweep(study_name: str, out: Path, traces=None) -> Path:
-    """Run ``sweeps/<study_name>.toml`` for 0.5 s (synchronous) into ``out``; ``traces``
-    replaces the file's trace list."""
-    from cpd_sweep.sweep import execute
-    from cpd_sweep.sweepfile import parse_sweep
-    path = ROOT / "sweeps" / f"{study_name}.toml"
-    text = path.read_text()
-    for key, value in (("t_end", "0.5"), ("t_transient", "0.25")):
-        text, n = re.subn(rf"(?m)^{key}\s*=.*$", f"{key} = {value}", text)
-        assert n == 1
-    if traces is not None:
-        text, n = re.subn(r"(?m)^traces\s*=.*$", f"traces = {traces!r}".replace("'", '"'), text)
-        assert n == 1
-    execute(parse_sweep(text, str(path)), out, scheduler="synchronous", quiet=True)
-    return out
-
-
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     """Small real result files: fig07_08 with every plotted trace, fig05 (speeds, forces of one
     point) and the fig14 rock-strength study."""
     d = tmp_path_factory.mktemp("results")
-    return {"fig07_08": tiny_sweep("fig07_08", d / "fig07_08.nc", ALL_TRACES),
-            "fig05": tiny_sweep("fig05", d / "fig05.nc"),
-            "fig14": tiny_sweep("fig14", d / "fig14.nc")}
+    return {"fig07_08": run_shortened("fig07_08", d / "fig07_08.nc", 0.5, 0.25, ALL_TRACES),
+            "fig05": run_shortened("fig05", d / "fig05.nc", 0.5, 0.25),
+            "fig14": run_shortened("fig14", d / "fig14.nc", 0.5, 0.25)}
 
 
 def ylabel(ax) -> str:
