@@ -24,8 +24,17 @@ COMMANDS = ("run", "sweep", "plot", "calibrate", "compare")
 SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size")
 
 
-def _chunk(text: str):
-    return text if text == "auto" else int(text)
+def _chunk_size(text: str | None):
+    """``--chunk-size``: None (the file's), "auto" or a whole number >= 1, else ValueError."""
+    if text is None or text == "auto":
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ValueError(f"{text!r}: must be a whole number >= 1 (points per task) or auto")
+    return value
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -52,7 +61,7 @@ def _parser() -> argparse.ArgumentParser:
                        help="distributed (default), synchronous, threads, processes, or the "
                             "address tcp://host:port of a running dask scheduler")
         g.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
-        g.add_argument("--chunk-size", type=_chunk, default=None,
+        g.add_argument("--chunk-size", default=None,
                        help="points per task, or auto (default)")
         g.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     p = sub.add_parser("plot", help="plot a result file to PNG (needs matplotlib: the plot extra)")
@@ -121,9 +130,14 @@ def _case(args) -> int:
     except (OSError, ValueError) as exc:
         print(f"error: {args.file}: {exc}", file=sys.stderr)
         return 2
+    from cpd_sweep.io import OutputError
     out = args.output or Path("results") / f"{args.file.stem}.nc"
     start = time.perf_counter()
-    ds = run_case(case, out)
+    try:
+        ds = run_case(case, out, source=args.file)
+    except OutputError as exc:  # the output is the input, is being written, or the disk is full
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     status = int(ds["status"])
     print(f"{case.name}: status {ds['status'].attrs['flag_meanings'].split()[status]}, "
           f"dt {ds.attrs['dt']:.3g} s, {ds.sizes['time']} samples, "
@@ -132,8 +146,14 @@ def _case(args) -> int:
 
 
 def _sweep(args, argv) -> int:
-    from cpd_sweep.sweep import execute
+    from cpd_sweep.io import OutputError
+    from cpd_sweep.sweep import IncompleteSweep, execute
     from cpd_sweep.sweepfile import load_sweep
+    try:
+        chunk_size = _chunk_size(args.chunk_size)
+    except ValueError as exc:
+        print(f"error: --chunk-size: {exc}", file=sys.stderr)
+        return 2
     try:
         sweep = load_sweep(args.file)
         if args.workers is not None and args.workers < 1:
@@ -143,20 +163,32 @@ def _sweep(args, argv) -> int:
         if args.dry_run:
             return _dry_run(sweep, args)
         run = execute(sweep, args.output, scheduler=args.scheduler, workers=args.workers,
-                      chunk_size=args.chunk_size, resume=args.resume, fresh=args.fresh,
+                      chunk_size=chunk_size, resume=args.resume, fresh=args.fresh,
                       quiet=args.quiet,
                       command="python -m cpd_sweep " + " ".join(map(shlex.quote, argv)))
+    except OutputError as exc:  # about the output (lock, disk full, -o): it names the file
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except IncompleteSweep as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except (OSError, ValueError) as exc:
         print(f"error: {args.file}: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"\n{sweep.name}: interrupted; finished points are kept, continue with "
+    except KeyboardInterrupt:  # possibly while still parsing: name the file, not the sweep
+        print(f"\n{args.file}: interrupted; finished points are kept, continue with "
               "--resume", file=sys.stderr)
         return 130
+    if run.nothing_to_resume:
+        print(f"nothing to resume: {run.path} is complete", file=sys.stderr)
+        return 0
     n_bad = len(run.failures)
     print(f"{sweep.name}: {run.n_points} points ({run.n_on_disk_before} already on disk, "
           f"{run.n_computed} computed), {run.n_points - n_bad} ok, {n_bad} not ok, "
           f"{run.timings['total']:.1f} s -> {run.path}", file=sys.stderr)
+    if run.skipped:
+        print(f"warning: {run.path}.journal: {run.skipped} damaged records skipped; their "
+              "points were computed again", file=sys.stderr)
     for where, status, message in run.failures[:20]:
         print(f"  {status} at {where}: {message}", file=sys.stderr)
     if n_bad > 20:

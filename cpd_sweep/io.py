@@ -3,14 +3,74 @@
 A result file is written to a temporary name in the target folder, flushed, and moved over the
 target with ``os.replace`` (atomic on POSIX), and the folder is synced so the rename survives a
 crash: a run that fails or is killed never leaves a partial file over an existing one.
+A full disk is reported as :class:`OutputError` naming the file being written.
 """
 from __future__ import annotations
 
+import errno
 import os
+import re
 import tempfile
 from pathlib import Path
 
 import xarray as xr
+
+# Free space [bytes] under which a failed NetCDF write counts as "disk full": HDF5 reports
+# ENOSPC only as "NetCDF: HDF error", so the folder's free space tells.
+NEARLY_FULL_BYTES = 1 << 20
+
+
+class OutputError(OSError):
+    """The output cannot be written now (another run writes it, the disk is full, it is the
+    input file); the message names the file. An OSError, so callers that catch I/O errors
+    also catch it."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+def no_space(path: str | Path) -> OutputError:
+    exc = OutputError(f"no space left on device while writing {path}")
+    exc.errno = errno.ENOSPC
+    return exc
+
+
+def is_no_space(exc: BaseException, folder: str | Path) -> bool:
+    """True if ``exc``, raised while writing in ``folder``, comes from a full disk or quota."""
+    if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return True
+    if not isinstance(exc, (OSError, RuntimeError)):  # netCDF4 raises RuntimeError
+        return False
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < NEARLY_FULL_BYTES
+
+
+def refuse_input_as_output(out: str | Path, source: str | Path | None) -> None:
+    """Refuse an output path that is the input file (same inode: also a symlink or a hard
+    link to it), before anything runs: the run would replace the TOML with NetCDF."""
+    if not source:
+        return
+    try:
+        same = os.path.samefile(out, source)
+    except OSError:  # the output does not exist yet (or the input is gone): not the same
+        return
+    if same:
+        raise OutputError(f"-o {out}: is the input file {source}; choose another output path "
+                          "(e.g. results/<name>.nc)")
+
+
+def clear_temporaries(out: str | Path) -> None:
+    """Remove the temporary files a killed writer of ``out`` left (``<out>.XXXXXXXX.tmp``,
+    see :func:`write_netcdf`); call only while holding the output's lock."""
+    out = Path(out)
+    pattern = re.compile(re.escape(out.name) + r"\.[a-z0-9_]{8}\.tmp")
+    if out.parent.is_dir():
+        for stale in out.parent.iterdir():
+            if pattern.fullmatch(stale.name):
+                stale.unlink(missing_ok=True)
 
 
 def encoding_for(ds: xr.Dataset, float32: bool = False) -> dict:
@@ -60,8 +120,11 @@ def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> 
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result file is a plain file
         os.replace(tmp, path)
         fsync_dir(path.parent)
-    except BaseException:
+    except BaseException as exc:
+        full = is_no_space(exc, path.parent)  # before the unlink frees the space
         Path(tmp).unlink(missing_ok=True)
+        if full:
+            raise no_space(path) from exc
         raise
     return path
 

@@ -4,7 +4,9 @@ Why a journal: NetCDF/HDF5 files are not safe to append to from a process that m
 (a half-written HDF5 file can be unreadable as a whole), so finished points go first to a plain
 append-only file next to the target, ``<out>.journal``. Each record is framed by a magic
 number, its length and a CRC32 of its payload: a record cut short by a kill fails the check
-and is dropped (and truncated away on ``--resume``); everything before it is intact. The driver
+and is dropped (and truncated away on ``--resume``); everything before it is intact. A damaged
+record in the middle (a flipped byte) is skipped: the reader resynchronises on the next valid
+frame and counts the records it skipped, so the intact records after it are kept. The driver
 is the only writer; it flushes every record to the OS at once (so a killed *process* loses
 nothing written) and fsyncs at least every :data:`SYNC_INTERVAL` seconds (for a lost machine).
 
@@ -22,9 +24,11 @@ import time
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
+from cpd_sweep.io import is_no_space, no_space
 from cpd_sweep.model import Status
 
 MAGIC = b"CPJ1"
@@ -113,29 +117,91 @@ def _decode_point(payload: bytes) -> PointRecord:
                        meta["history_out_of_range"], meta["elapsed"])
 
 
-def read_journal(path: str | Path):
-    """Every intact record of a journal: ``(header, events, points, good_bytes)``.
+class JournalContents(NamedTuple):
+    """What :func:`read_journal` found: the header (None if damaged or missing), the events
+    (dicts with ``time`` and ``text``), the points (grid index -> PointRecord, the first
+    record of an index wins), where the intact part ends (``good_bytes``: a torn last record,
+    from a kill mid-write, lies beyond it) and how many damaged records were skipped."""
 
-    ``points`` maps grid index -> :class:`PointRecord` (the first record of an index wins);
-    ``events`` is a list of dicts with ``time`` and ``text``; ``good_bytes`` is where the
-    intact part ends (a torn last record, from a kill mid-write, lies beyond it).
-    """
-    header, events, points, good = None, [], {}, 0
+    header: dict | None
+    events: list
+    points: dict
+    good_bytes: int
+    skipped: int
+
+
+def _frame_at(data: bytes, pos: int):
+    """``(kind, payload)`` of the intact frame at ``pos``, or None."""
+    magic, kind, length, crc = FRAME.unpack_from(data, pos)
+    payload = data[pos + FRAME.size:pos + FRAME.size + length]
+    if magic != MAGIC or len(payload) != length or zlib.crc32(payload) != crc:
+        return None
+    return kind, payload
+
+
+def _next_frame(data: bytes, start: int) -> int | None:
+    """Offset of the first intact frame at or after ``start``, or None."""
+    pos = data.find(MAGIC, start)
+    while pos != -1 and pos + FRAME.size <= len(data):
+        if _frame_at(data, pos) is not None:
+            return pos
+        pos = data.find(MAGIC, pos + 1)
+    return None
+
+
+def read_journal(path: str | Path) -> JournalContents:
+    """Every intact record of a journal (see :class:`JournalContents`)."""
+    header, events, points = None, [], {}
+    pos = good = skipped = 0
     data = Path(path).read_bytes()
-    while good + FRAME.size <= len(data):
-        magic, kind, length, crc = FRAME.unpack_from(data, good)
-        payload = data[good + FRAME.size:good + FRAME.size + length]
-        if magic != MAGIC or len(payload) != length or zlib.crc32(payload) != crc:
-            break
-        if kind == b"H":
-            header = json.loads(payload)
-        elif kind == b"E":
-            events.append(json.loads(payload))
-        elif kind == b"P":
-            rec = _decode_point(payload)
-            points.setdefault(rec.index, rec)
-        good += FRAME.size + length
-    return header, events, points, good
+    while pos + FRAME.size <= len(data):
+        frame = _frame_at(data, pos)
+        if frame is None:
+            resync = _next_frame(data, pos + 1)
+            if resync is None:  # a torn tail: dropped, and truncated away on resume
+                break
+            skipped += max(1, data.count(MAGIC, pos, resync))  # each magic opened a record
+            pos = resync
+            continue
+        kind, payload = frame
+        pos += FRAME.size + len(payload)
+        good = pos
+        try:  # the CRC covers the payload only: a damaged kind byte shows here
+            if kind == b"H":
+                header = json.loads(payload)
+            elif kind == b"E":
+                events.append(json.loads(payload))
+            elif kind == b"P":
+                rec = _decode_point(payload)
+                points.setdefault(rec.index, rec)
+            else:
+                skipped += 1
+        except (ValueError, KeyError, TypeError, struct.error):
+            skipped += 1
+    return JournalContents(header, events, points, good, skipped)
+
+
+def check_resumable(path: str | Path, header: dict) -> JournalContents:
+    """Read the journal at ``path`` and check that ``--resume`` may continue it (written for
+    the same sweep file and by a cpd_sweep making the same records); changes nothing."""
+    found = read_journal(path)
+    old = found.header
+    if old is None:
+        if found.points or found.events:
+            raise ValueError(f"--resume: {path}: its header is damaged, so it cannot be "
+                             "matched to the sweep file; start over with --fresh")
+        return found  # killed before the header reached the disk: nothing to keep
+    if old.get("sweep_sha256") != header["sweep_sha256"]:
+        raise ValueError(
+            f"--resume: {path} was written for another version of the sweep file "
+            f"(sha256 {old.get('sweep_sha256', '?')[:12]}..., the file now has "
+            f"{header['sweep_sha256'][:12]}...); restore the file, or start over with "
+            "--fresh")
+    for key in ("summary_names", "n_points", "n_time"):
+        if old.get(key) != header[key]:
+            raise ValueError(f"--resume: {path} has {key} = {old.get(key)!r}, this "
+                             f"version of cpd_sweep makes {header[key]!r}; use --fresh")
+    return found
 
 
 class Journal:
@@ -145,9 +211,12 @@ class Journal:
     :meth:`event` and finally :meth:`close`.
     """
 
-    def __init__(self, path: Path, header: dict, events: list, points: dict, good: int):
+    def __init__(self, path: Path, header: dict, events: list, points: dict, good: int,
+                 skipped: int = 0):
         self.path, self.header, self.events, self.points = path, header, events, points
+        self.skipped = skipped  # damaged records passed over when it was read
         self.computed = 0  # point records written by this process (the resume test counts them)
+        self._failed = False  # a write failed (disk full): close must not raise again
         self._fh = open(path, "r+b" if good else "wb")
         self._fh.truncate(good)  # drop a torn tail before appending after it
         self._fh.seek(good)
@@ -158,34 +227,37 @@ class Journal:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         j = cls(path, header, [], {}, 0)
-        j._write(_frame(b"H", json.dumps(header).encode()), sync=True)
+        try:
+            j._write(_frame(b"H", json.dumps(header).encode()), sync=True)
+        except BaseException:  # e.g. disk full: no headless journal to block the next run
+            j.close()
+            path.unlink(missing_ok=True)
+            raise
         return j
 
     @classmethod
-    def resume(cls, path: str | Path, header: dict) -> "Journal":
-        """Continue the journal at ``path``; refuse if it belongs to another sweep file."""
+    def resume(cls, path: str | Path, header: dict,
+               found: JournalContents | None = None) -> "Journal":
+        """Continue the journal at ``path`` (``found``: its :func:`check_resumable`)."""
         path = Path(path)
-        old, events, points, good = read_journal(path)
-        if old is None:  # killed before the header reached the disk: nothing to keep
+        found = found or check_resumable(path, header)
+        if found.header is None:
             return cls.create(path, header)
-        if old.get("sweep_sha256") != header["sweep_sha256"]:
-            raise ValueError(
-                f"--resume: {path} was written for another version of the sweep file "
-                f"(sha256 {old.get('sweep_sha256', '?')[:12]}..., the file now has "
-                f"{header['sweep_sha256'][:12]}...); restore the file, or start over with "
-                "--fresh")
-        for key in ("summary_names", "n_points", "n_time"):
-            if old.get(key) != header[key]:
-                raise ValueError(f"--resume: {path} has {key} = {old.get(key)!r}, this "
-                                 f"version of cpd_sweep makes {header[key]!r}; use --fresh")
-        return cls(path, old, events, points, good)
+        return cls(path, found.header, found.events, found.points, found.good_bytes,
+                   found.skipped)
 
     def _write(self, data: bytes, sync: bool = False) -> None:
-        self._fh.write(data)
-        self._fh.flush()  # in the OS now: a killed process loses nothing written so far
-        if sync or time.monotonic() - self._synced >= SYNC_INTERVAL:
-            os.fsync(self._fh.fileno())
-            self._synced = time.monotonic()
+        try:
+            self._fh.write(data)
+            self._fh.flush()  # in the OS now: a killed process loses nothing written so far
+            if sync or time.monotonic() - self._synced >= SYNC_INTERVAL:
+                os.fsync(self._fh.fileno())
+                self._synced = time.monotonic()
+        except OSError as exc:  # what is on disk stays readable: a torn tail is dropped
+            self._failed = True
+            if is_no_space(exc, self.path.parent):
+                raise no_space(self.path) from exc
+            raise
 
     def add(self, records) -> None:
         """Append finished points (in any order); a point already on disk is skipped."""
@@ -206,7 +278,17 @@ class Journal:
         return "\n".join(f"{e['time']}: {e['text']}" for e in self.events)
 
     def close(self) -> None:
-        if not self._fh.closed:
+        if self._fh.closed:
+            return
+        try:
             self._fh.flush()
             os.fsync(self._fh.fileno())
-            self._fh.close()
+        except OSError:
+            if not self._failed:
+                raise
+        finally:
+            try:
+                self._fh.close()
+            except OSError:  # the unwritten buffer of a failed write: already reported
+                if not self._failed:
+                    raise

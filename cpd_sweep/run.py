@@ -11,7 +11,8 @@ import xarray as xr
 
 from cpd_sweep.config import Case, load_case
 from cpd_sweep.dataset import run_dataset
-from cpd_sweep.io import write_netcdf
+from cpd_sweep.io import refuse_input_as_output, write_netcdf
+from cpd_sweep.lock import output_lock
 from cpd_sweep.model import Output, Solver, run_point
 from cpd_sweep.params import Params, make_params
 
@@ -43,12 +44,20 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
                        severity=severity)
 
 
-def run_case(case: Case | str | Path, out_path: str | Path) -> xr.Dataset:
-    """Run a case file (or a parsed :class:`Case`) and write its NetCDF file atomically."""
+def run_case(case: Case | str | Path, out_path: str | Path,
+             source: str | Path | None = None) -> xr.Dataset:
+    """Run a case file (or a parsed :class:`Case`, read from ``source``) and write its NetCDF
+    file atomically, holding the output's lock (:mod:`cpd_sweep.lock`) for the run.
+
+    Refused (:class:`cpd_sweep.io.OutputError`) before anything runs if ``out_path`` is the
+    case file itself, or another run is writing it."""
     if not isinstance(case, Case):
+        source = source or case
         case = load_case(case)
-    ds = simulate(case.params, case.solver, case.output,
-                  title=f"{case.name}: {case.description}".rstrip(": "), case_text=case.text,
-                  severity=case.severity)
-    write_netcdf(ds, out_path)
+    refuse_input_as_output(out_path, source)
+    with output_lock(out_path):
+        ds = simulate(case.params, case.solver, case.output,
+                      title=f"{case.name}: {case.description}".rstrip(": "),
+                      case_text=case.text, severity=case.severity)
+        write_netcdf(ds, out_path)
     return ds

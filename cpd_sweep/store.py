@@ -148,5 +148,6 @@ def write_results(ds: xr.Dataset, out: str | Path) -> Path:
 def read_partial(out: str | Path, sweep) -> xr.Dataset:
     """The results so far of a running or interrupted sweep, from its journal: the same
     Dataset as the final file, with ``status = pending`` where no point is on disk yet."""
-    _, events, points, _ = read_journal(journal_path(out))
-    return build_dataset(sweep, points, "\n".join(f"{e['time']}: {e['text']}" for e in events))
+    found = read_journal(journal_path(out))
+    return build_dataset(sweep, found.points,
+                         "\n".join(f"{e['time']}: {e['text']}" for e in found.events))

@@ -17,6 +17,7 @@ import math
 import sys
 import time
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,11 +29,13 @@ from cpd_sweep.config import merged_params
 from cpd_sweep.grid import point_costs
 from cpd_sweep.metrics import SUMMARY_NAMES
 from cpd_sweep.dataset import git_commit
-from cpd_sweep.journal import Journal, PointRecord, PointStatus, journal_path
+from cpd_sweep.io import clear_temporaries, refuse_input_as_output
+from cpd_sweep.journal import Journal, PointRecord, PointStatus, check_resumable, journal_path
+from cpd_sweep.lock import output_lock
 from cpd_sweep.model import Output, Solver, Status, run_point
 from cpd_sweep.physics.layout import TRACE_NAMES
 from cpd_sweep.stability import known_limits, remember_limits
-from cpd_sweep.sweepfile import Compute, Sweep, is_address, load_sweep
+from cpd_sweep.sweepfile import Compute, Sweep, is_address, is_chunk_size, load_sweep
 
 # Points per task: at most about TARGET_TASK_S of estimated compute (so a kill loses little
 # and progress moves), otherwise as few tasks as workers: distributed costs about 4 ms per task
@@ -188,17 +191,56 @@ def _duration(s: float) -> str:
     return f"{s:.0f} s" if s < 120 else f"{s / 60:.0f} min" if s < 7200 else f"{s / 3600:.1f} h"
 
 
-def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None) -> None:
+LOCAL_SCHEDULERS = ("synchronous", "threads", "processes")
+CONNECT_TIMEOUT_S = 5.0  # to reach a scheduler by address (dask's default is 30 s)
+
+
+@contextmanager
+def scheduler_client(compute: Compute, warm: bool = True):
+    """The distributed Client of ``compute`` (None for dask's local schedulers), connected and
+    with every worker warmed up (:func:`warm_up`, one worker at a time: no race on the numba
+    cache), for the ``with`` block; an address that does not answer fails in seconds."""
+    if compute.scheduler in LOCAL_SCHEDULERS:
+        yield None
+        return
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    if is_address(compute.scheduler):
+        try:
+            client = Client(compute.scheduler, timeout=CONNECT_TIMEOUT_S)
+        except Exception as exc:  # noqa: BLE001 (refused, timed out, or not a dask scheduler)
+            raise OSError(f"scheduler {compute.scheduler}: no dask scheduler answered within "
+                          f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from None
+    else:
+        cluster = LocalCluster(n_workers=compute.workers, threads_per_worker=1,
+                               processes=True, dashboard_address=None,
+                               silence_logs=logging.CRITICAL)  # no teardown chatter
+        client = Client(cluster)
+    try:
+        if warm:
+            for worker in client.nthreads():
+                client.run(warm_up, workers=[worker])
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None,
+             client=None) -> None:
     """Run ``run_chunk(chunk, *args)`` for every chunk; ``on_result(records)`` in the driver
     as each finishes. A task that dies (e.g. a killed worker) fails its points, not the sweep.
-    ``on_start()`` is called just before the first task is submitted."""
+    ``on_start()`` is called just before the first task is submitted. ``client``: from
+    :func:`scheduler_client` (None for the local schedulers)."""
     import dask
 
     token = uuid.uuid4().hex[:8]
     keys = {f"cpd-chunk-{token}-{k}": c for k, c in enumerate(chunks)}
     tasks = [dask.delayed(run_chunk, pure=False)(c, *args, dask_key_name=key)
              for key, c in keys.items()]
-    if compute.scheduler in ("synchronous", "threads", "processes"):
+    if client is None:
         from dask.callbacks import Callback
 
         class Sink(Callback):
@@ -211,35 +253,25 @@ def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None) -
             dask.compute(*tasks, scheduler=compute.scheduler, num_workers=compute.workers,
                          chunksize=1)
         return
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
 
-    cluster = None
-    if is_address(compute.scheduler):
-        client = Client(compute.scheduler)
-    else:
-        cluster = LocalCluster(n_workers=compute.workers, threads_per_worker=1,
-                               processes=True, dashboard_address=None,
-                               silence_logs=logging.CRITICAL)  # no teardown chatter
-        client = Client(cluster)
-    try:
-        for worker in client.nthreads():  # one worker at a time: no race on the numba cache
-            client.run(warm_up, workers=[worker])
-        on_start()
-        futures = client.compute(tasks)
-        chunk_of = {f.key: keys[f.key] for f in futures}
-        # with_results: the result travels with the completion notice (no second round trip)
-        for fut, records in as_completed(futures, with_results=True, raise_errors=False):
-            if fut.status != "finished":  # the task itself died: its points failed
-                exc = records[1] if isinstance(records, tuple) else records
-                msg = f"task failed: {type(exc).__name__}: {exc}"
-                records = [PointRecord(i, PointStatus.failed, msg, _nan_summary())
-                           for i, _ in chunk_of[fut.key]]
-            on_result(records)
-            fut.release()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    on_start()
+    futures = client.compute(tasks)
+    chunk_of = {f.key: keys[f.key] for f in futures}
+    # with_results: the result travels with the completion notice (no second round trip)
+    for fut, records in as_completed(futures, with_results=True, raise_errors=False):
+        if fut.status != "finished":  # the task itself died: its points failed
+            exc = records[1] if isinstance(records, tuple) else records
+            msg = f"task failed: {type(exc).__name__}: {exc}"
+            records = [PointRecord(i, PointStatus.failed, msg, _nan_summary())
+                       for i, _ in chunk_of[fut.key]]
+        on_result(records)
+        fut.release()
+
+
+class IncompleteSweep(RuntimeError):
+    """The fan-out ended with points neither computed nor failed; the journal is kept (and
+    the old results file untouched), so ``--resume`` computes them."""
 
 
 @dataclass
@@ -254,59 +286,121 @@ class SweepRun:
     n_computed: int
     failures: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)
+    skipped: int = 0  # damaged journal records passed over on resume (points recomputed)
+    nothing_to_resume: bool = False  # --resume found the results file complete: untouched
 
 
 def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
             scheduler: str | None = None, workers: int | None = None,
             chunk_size: int | str | None = None, resume: bool = False, fresh: bool = False,
             quiet: bool = False, command: str = "") -> SweepRun:
-    """Run (or resume) a sweep and write its results file; see :func:`run_sweep`."""
+    """Run (or resume) a sweep and write its results file; see :func:`run_sweep`.
+
+    Order, so that a refused or failed start changes nothing: the arguments, the output is
+    not the input, the output's lock (:mod:`cpd_sweep.lock`), the journal's state, the
+    scheduler answering, and only then the journal is created (or continued)."""
     t0 = time.perf_counter()
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep)
+    if chunk_size is not None and not is_chunk_size(chunk_size):
+        raise ValueError(f"chunk_size = {chunk_size!r}: must be a whole number >= 1 or "
+                         "\"auto\"")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ValueError(f"workers = {workers!r}: must be a whole number >= 1")
+    if resume and fresh:
+        raise ValueError("--resume and --fresh exclude each other")
     c = sweep.compute
-    compute = Compute(scheduler or c.scheduler, workers or c.workers, chunk_size or c.chunk_size)
+    compute = Compute(scheduler or c.scheduler, c.workers if workers is None else workers,
+                      c.chunk_size if chunk_size is None else chunk_size)
     out = Path(out) if out else Path("results") / f"{sweep.name}.nc"
+    refuse_input_as_output(out, sweep.path)
+    with output_lock(out):
+        return _execute_locked(sweep, out, compute, resume, fresh, quiet, command, t0)
+
+
+def completed_results(out: Path, sweep: Sweep):
+    """The results file ``out`` as a Dataset if it holds every point of this very sweep file
+    (same sha256, nothing pending), else None."""
+    import xarray as xr
+    try:
+        ds = xr.load_dataset(out)
+    except Exception:  # noqa: BLE001 (absent, torn or not NetCDF: not a complete result)
+        return None
+    done = (ds.attrs.get("sweep_sha256") == sweep.sha256 and "status" in ds
+            and int(ds.attrs.get("n_points", -1)) == sweep.grid.size
+            and not (ds["status"].values == PointStatus.pending).any())
+    return ds if done else None
+
+
+def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fresh: bool,
+                    quiet: bool, command: str, t0: float) -> SweepRun:
     jpath = journal_path(out)
     header = store.header_for(sweep)
-    if jpath.exists() and not (resume or fresh):
-        raise ValueError(f"{jpath} holds an interrupted run of this sweep: continue it with "
-                         "--resume, or discard it with --fresh")
-    resumed = resume and jpath.exists()
-    journal = (Journal.resume(jpath, header) if resumed
-               else Journal.create(jpath, header))
-    if resumed:  # a writer killed mid-write leaves its temporary file: clear it now
-        for stale in out.parent.glob(f"{out.name}.*.tmp"):
-            stale.unlink(missing_ok=True)
+    found = None  # what a journal to continue holds
+    if jpath.exists():  # we hold the lock: no live run writes it, so it is an interrupted run
+        if not (resume or fresh):
+            raise ValueError(f"{jpath} holds an interrupted run of this sweep: continue it "
+                             "with --resume, or discard it with --fresh")
+        if resume:
+            found = check_resumable(jpath, header)
+    elif resume:
+        ds = completed_results(out, sweep)
+        if ds is None:
+            raise ValueError(f"--resume: no interrupted run of this sweep writes {out} (no "
+                             f"journal {jpath}); run it without --resume")
+        failures = [(sweep.grid.describe(i), PointStatus(s).name, m) for i, (s, m) in
+                    enumerate(zip(ds["status"].values.ravel(), ds["message"].values.ravel()))
+                    if s != PointStatus.ok]
+        return SweepRun(ds, out, sweep.grid.size, sweep.grid.size, 0, failures,
+                        {"total": time.perf_counter() - t0}, nothing_to_resume=True)
+    resumed = found is not None
+    on_disk = found.points if resumed else {}
+    todo = [i for i in range(sweep.grid.size) if i not in on_disk]
+    with scheduler_client(compute, warm=bool(todo)) as client:
+        # the scheduler answered: only now the journal, so a failed start leaves none behind
+        journal = (Journal.resume(jpath, header, found) if resumed
+                   else Journal.create(jpath, header))
+        try:
+            clear_temporaries(out)  # a killed writer's temporary files (we hold the lock)
+            before = len(journal.points)
+            n_chunk = (compute.chunk_size if compute.chunk_size != "auto"
+                       else chunk_size_for(sweep, todo, compute.workers))
+            skipped = (f"; {journal.skipped} damaged journal records skipped (their points "
+                       "are computed again)" if journal.skipped else "")
+            journal.event(f"{'resume' if resumed else 'run'}: {command or 'execute'} "
+                          f"({compute.scheduler}, {compute.workers} workers, chunk_size "
+                          f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "
+                          f"{len(todo)} to compute{skipped}; git {git_commit()[:12]}")
+            _single_threaded_blas()
+            t_setup = time.perf_counter()
+            t_warm = warm_up() if todo else 0.0
+            progress = Progress(sweep.name, sweep.grid.size, before, sum(
+                r.status != PointStatus.ok for r in journal.points.values()), quiet)
+
+            def on_result(records):
+                journal.add(records)
+                progress.update(records)
+
+            trace_rows = tuple(TRACE_NAMES.index(n) for n in sweep.output.traces)
+            chunks = [[(i, sweep.grid.overrides(i)) for i in part]
+                      for part in chunked(todo, n_chunk)]
+            t_fan = time.perf_counter()
+            if chunks:
+                _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
+                                  trace_rows, prime_limits(sweep, todo)), compute, on_result,
+                         progress.begin, client)
+        except BaseException:
+            journal.close()
+            raise
     try:
-        before = len(journal.points)
-        todo = [i for i in range(sweep.grid.size) if i not in journal.points]
-        n_chunk = (compute.chunk_size if compute.chunk_size != "auto"
-                   else chunk_size_for(sweep, todo, compute.workers))
-        journal.event(f"{'resume' if resumed else 'run'}: {command or 'execute'} "
-                      f"({compute.scheduler}, {compute.workers} workers, chunk_size {n_chunk}); "
-                      f"{before} of {sweep.grid.size} "
-                      f"points on disk, {len(todo)} to compute; git {git_commit()[:12]}")
-        _single_threaded_blas()
-        t_setup = time.perf_counter()
-        t_warm = warm_up() if todo else 0.0
-        progress = Progress(sweep.name, sweep.grid.size, before, sum(
-            r.status != PointStatus.ok for r in journal.points.values()), quiet)
-
-        def on_result(records):
-            journal.add(records)
-            progress.update(records)
-
-        trace_rows = tuple(TRACE_NAMES.index(n) for n in sweep.output.traces)
-        chunks = [[(i, sweep.grid.overrides(i)) for i in part]
-                  for part in chunked(todo, n_chunk)]
-        t_fan = time.perf_counter()
-        if chunks:
-            _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
-                              trace_rows, prime_limits(sweep, todo)), compute, on_result,
-                     progress.begin)
         t_done = time.perf_counter()
         progress.close()
+        pending = sweep.grid.size - len(journal.points)
+        if pending:  # never report (or write) points that did not run as a result
+            raise IncompleteSweep(f"{pending} of {sweep.grid.size} points of {out} were not "
+                                  f"computed; {out} is left as it was, the finished points "
+                                  f"are in {jpath}: continue with --resume")
         failures = [(sweep.grid.describe(i), PointStatus(r.status).name, r.message)
                     for i, r in sorted(journal.points.items()) if r.status != PointStatus.ok]
         journal.event(f"finished: {journal.computed} points computed in "
@@ -327,7 +421,7 @@ def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
         "compute": progress.latest - progress.first if chunks else 0.0,
         "cluster_stop": t_done - progress.latest if chunks else 0.0,
         "write": t_end - t_done, "total": t_end - t0, "kernel_in_workers": kernel,
-        "chunk_size": n_chunk})
+        "chunk_size": n_chunk}, skipped=journal.skipped)
 
 
 def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, **options):

@@ -246,6 +246,12 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
     return SweepOutput(out["summary"], out["traces"], stride, ref)
 
 
+def is_chunk_size(value) -> bool:
+    """A valid chunk size (points per task): a whole number >= 1, or "auto"."""
+    return value == "auto" or (isinstance(value, int) and not isinstance(value, bool)
+                               and value >= 1)
+
+
 def _parse_compute(table) -> Compute:
     check_keys(table, COMPUTE_KEYS, "compute.")
     c = Compute(**table)
@@ -255,9 +261,9 @@ def _parse_compute(table) -> Compute:
                          f"{', '.join(SCHEDULERS)} or a scheduler address tcp://host:port")
     if isinstance(c.workers, bool) or not isinstance(c.workers, int) or c.workers < 1:
         raise ValueError(f"compute.workers = {c.workers!r}: must be a whole number >= 1")
-    cs = c.chunk_size
-    if cs != "auto" and (isinstance(cs, bool) or not isinstance(cs, int) or cs < 1):
-        raise ValueError(f"compute.chunk_size = {cs!r}: must be a whole number >= 1 or \"auto\"")
+    if not is_chunk_size(c.chunk_size):
+        raise ValueError(f"compute.chunk_size = {c.chunk_size!r}: must be a whole number >= 1 "
+                         "or \"auto\"")
     return c
 
 
