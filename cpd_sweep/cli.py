@@ -8,8 +8,10 @@
     python -m cpd_sweep compare [RESULTS_DIR] [-o FILE.md]   # our results vs the paper's claims
 
 A case file writes one run (``results/<file stem>.nc``); a sweep file writes one file over the
-grid (``results/<sweep name>.nc``). Exit codes: 0 every point ok, 1 some point failed or went
-non-finite, 2 bad input (nothing was run), 130 interrupted (resume with ``--resume``).
+grid (``results/<sweep name>.nc``). Exit codes: 0 every point ok, 1 some point failed, went
+non-finite or was not computed, 2 bad input (nothing was run) or the output could not be
+written (another run writes it, disk full; nothing was replaced), 130 interrupted (resume
+with ``--resume``).
 """
 from __future__ import annotations
 

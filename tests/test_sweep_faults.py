@@ -153,19 +153,28 @@ def test_a_case_run_takes_the_same_lock(tmp_path, capsys):
     assert not lock_path(out).exists()  # released and removed
 
 
-def test_a_lock_released_while_a_rival_waited_on_the_removed_file_is_taken_again(tmp_path):
-    """The holder removes the lock file on release: a rival that opened the old file must not
-    believe it holds the lock (two holders at once)."""
+def test_a_rival_that_opened_the_lock_file_before_its_removal_does_not_hold_it(tmp_path,
+                                                                            monkeypatch):
+    """The holder removes the lock file on release. A rival that opened the file just before
+    (and got the CPU only after) locks a dead inode: it must notice and lock the live file,
+    or two runs would both believe they hold the lock."""
     out = tmp_path / "x.nc"
     with output_lock(out):
-        stale = os.open(lock_path(out), os.O_RDWR)  # a rival opened it, then lost the CPU
-    import fcntl
-    fcntl.flock(stale, fcntl.LOCK_EX | fcntl.LOCK_NB)  # it gets a lock on the dead inode ...
-    with output_lock(out):  # ... yet a new run locks the live file
-        with pytest.raises(OutputError):
+        stale = os.open(lock_path(out), os.O_RDWR)  # the rival's open, before the removal
+    real_open, calls = os.open, []
+
+    def rival_open(*args, **kw):  # the rival's first open is the one it did back then
+        if not calls:
+            calls.append(args)
+            return stale
+        return real_open(*args, **kw)
+    monkeypatch.setattr(os, "open", rival_open)
+    with output_lock(out):
+        monkeypatch.setattr(os, "open", real_open)
+        with pytest.raises(OutputError, match="another run"):
             with output_lock(out):
                 pass
-    os.close(stale)
+    assert calls
 
 
 # --- 4. --resume with nothing to resume ---------------------------------------------------
