@@ -374,19 +374,24 @@ def kill_reference(tmp_path_factory):
 
 
 def kill_and_recover(tmp_path, seed, reference):
-    """Kill a sweep at a moment drawn from ``seed`` (before, during or after its journal
-    fills, or in its final write), recover as a user would, and compare bit for bit."""
+    """Kill a sweep at a moment drawn from ``seed``, recover as a user would (``--resume``
+    if anything is on disk, else a plain run), and compare with the straight run bit for
+    bit."""
     rng = random.Random(seed)
     f, out = tmp_path / "kill.toml", tmp_path / "kill.nc"
     f.write_text(KILL_100)
     jpath = journal_path(out)
-    target, pause = rng.randrange(0, 101), rng.uniform(0.0, 0.3)
+    # the phase cycles with the seed: start-up (imports, lock, journal creation), the run, or
+    # its end (the last records, the final write, the journal's removal)
+    phase = ("start", "run", "end")[seed % 3]
+    target = {"start": None, "run": rng.randrange(0, 100), "end": 100}[phase]
+    pause = rng.uniform(0.0, 3.0 if phase == "start" else 0.3)
     chunk = rng.choice(["1", "7", "auto"])
     proc = subprocess.Popen(sweep_cli(f, "-o", out, "--scheduler", "synchronous",
                                       "--chunk-size", chunk, "-q"), cwd=tmp_path,
                             stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 90
-    while time.monotonic() < deadline and proc.poll() is None:
+    while target is not None and time.monotonic() < deadline and proc.poll() is None:
         if jpath.exists() and jpath.read_bytes().count(MAGIC + b"P") >= target:  # cheap
             break
         time.sleep(0.005)
@@ -394,6 +399,10 @@ def kill_and_recover(tmp_path, seed, reference):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert not list(tmp_path.glob("kill.nc.*.tmp")) or jpath.exists()  # a torn write: resume
+    moment = (f"{len(read_journal(jpath).points)} points journaled" if jpath.exists() else
+              "after the final write" if out.exists() else "before the journal")
+    print(f"seed {seed}: killed {moment} ({phase}, target {target}, pause {pause:.2f} s, "
+          f"chunk {chunk})")  # seen with pytest -s
     recover = ["--resume"] if jpath.exists() or out.exists() else []
     r = subprocess.run(sweep_cli(f, "-o", out, "--scheduler", "threads", "-q", *recover),
                        cwd=tmp_path, capture_output=True, text=True, timeout=120)
