@@ -26,14 +26,13 @@ import json
 import math
 import time
 
-import numba
 import numpy as np
 
-from cpd_sweep.numerics.jit import JIT_FLAGS, njit_loop
+from cpd_sweep.numerics.jit import njit_loop
 from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
 from cpd_sweep.physics.rhs import chain_acceleration
 
-jit = numba.njit(_nrt=False, **JIT_FLAGS)
+jit = njit_loop
 
 
 # ---------------------------------------------------------------- per point (production layout)
