@@ -4,7 +4,8 @@ numerics).
 
 Status codes returned by :func:`integrate` (mirrored by ``model.Status``):
 0 ``ok``; 1 ``non_finite`` (the bit state became NaN, infinite or larger than ``BLOW_UP``; the
-run stopped there, the remaining trace samples and the summaries are NaN).
+run stopped there, the remaining trace samples, but for the time row, and the summaries are
+NaN).
 """
 import numpy as np
 
@@ -99,7 +100,9 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
                        y[n + b])
     if status == STATUS_OK:
         acc_finalize(acc, p.Omega0, p.a, summary)
-    else:
-        trace[:, col:] = np.nan
+    else:  # the time row stays the sample times: a sweep's shared time axis may come from here
+        for c in range(col, n_out):
+            trace[0, c] = c * p.stride * dt
+        trace[1:, col:] = np.nan
         summary[:] = np.nan
     return status

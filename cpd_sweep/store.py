@@ -62,16 +62,15 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
     n_nodes, clamped = np.zeros(n, np.int32), np.zeros(n, np.int64)
     n_time = header_for(sweep)["n_time"]
     traces = np.full((len(out.traces), n, n_time), np.nan, np.float32)
-    time_axis = None
     for i, r in points.items():
         status[i], message[i], summary[:, i] = r.status, r.message, r.summary
         dt[i], n_steps[i], n_nodes[i], clamped[i] = r.dt, r.n_steps, r.n_nodes, \
             r.history_out_of_range
         if n_time and r.traces is not None:
             traces[:, i, :] = r.traces
-            time_axis = r.time if time_axis is None else time_axis
-    if n_time and time_axis is None:  # nothing ran yet: the nominal sample times
-        time_axis = np.arange(n_time) * out.stride * float(solver.dt)
+    # the solver's sample times, as the kernel computes them (step * dt), not a record's: a
+    # point that diverged or never ran must not decide the shared axis
+    time_axis = np.arange(n_time) * out.stride * float(solver.dt) if n_time else None
 
     def grid_var(a, attrs):
         return dims, a.reshape(shape), attrs

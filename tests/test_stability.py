@@ -51,8 +51,10 @@ def test_a_diverging_run_ends_with_a_status_not_a_crash(monkeypatch):
     r = run_point(p, Solver(t_end=20.0), Output(stride=1))
     assert r.status == model.Status.non_finite
     assert np.all(np.isnan(r.summary))
-    finite = np.isfinite(r.traces[0])
+    finite = np.isfinite(r.traces[1])
     assert finite[0] and not finite[-1]  # recorded up to the blow-up, NaN after
+    # but the time row stays the sample times k dt (a sweep's time axis may come from it)
+    np.testing.assert_allclose(r.traces[0], np.arange(r.traces.shape[1]) * r.dt, rtol=1e-12)
 
 
 def test_tabulated_boundary_matches_the_direct_search():

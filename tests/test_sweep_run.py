@@ -179,3 +179,21 @@ S2 = {thresholds = [0.0, 0.0, 1.0, 2.0, 5.0, 10.0, 15.0, 20.0]}
     assert not (reference[1].axial_level == 7).all()   # the default table grades differently
     with pytest.raises(ValueError, match="severity.Sa.thresholds"):
         parse_sweep(strict.replace("7e-12]", "1e-13]"))
+
+
+def test_a_point_that_really_diverges_first_leaves_the_time_axis_intact(tmp_path, monkeypatch):
+    """A light bit, its RK4 check disabled, diverges for real (dt far above its stability
+    limit); every point has it, so the first to finish is a diverged one, on any scheduler."""
+    from cpd_sweep import model
+    text = edit(TINY, "axial_impact_amplitude = [5e3, 0.0]", "bit_mass = [0.01]")
+    checked = model.resolve_dt
+    monkeypatch.setattr(model, "resolve_dt", lambda p, chain, solver: (
+        checked(p, chain, solver) if solver.dt == "auto" else float(solver.dt)))
+    run = execute(parse_sweep(text), tmp_path / "d.nc", scheduler="synchronous",
+                  chunk_size=1, quiet=True)
+    ds = xr.load_dataset(run.path)
+    st = ds.status.transpose("bit_mass", "mode").values
+    assert (st == 1).all()
+    assert np.isnan(ds.bit_rotary_speed.isel(time=-1)).all()
+    # the sample times k stride dt, computed here
+    np.testing.assert_allclose(ds.time.values, np.arange(61) * 25 * 2e-4, rtol=1e-12, atol=0)
