@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import threading
 
 import numpy as np
 
@@ -98,27 +99,35 @@ def _channel_limit(inertia, stiffness, damping, top_k, top_c, bit_k=0.0) -> floa
 
 
 _CACHE: dict[bytes, float] = {}
+_CACHE_SIZE = 256
+_CACHE_LOCK = threading.Lock()  # the threads scheduler runs points of one process at once
 
 
 def _cached_channel_limit(*args) -> float:
     """:func:`_channel_limit`, remembered per process: the points of a sweep mostly share their
     string, so the eigenvalue problem is solved once per distinct chain, not once per point."""
     key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in args)).digest()
-    if key not in _CACHE:
-        if len(_CACHE) > 256:
-            _CACHE.clear()
-        _CACHE[key] = _channel_limit(*args)
-    return _CACHE[key]
+    with _CACHE_LOCK:
+        limit = _CACHE.get(key)
+    if limit is None:  # solved outside the lock: two threads may both solve it, same result
+        limit = _channel_limit(*args)
+        with _CACHE_LOCK:
+            if len(_CACHE) >= _CACHE_SIZE:
+                _CACHE.clear()
+            _CACHE[key] = limit
+    return limit
 
 
 def known_limits() -> dict[bytes, float]:
     """The limits this process has solved, by channel key (to hand to other processes)."""
-    return dict(_CACHE)
+    with _CACHE_LOCK:
+        return dict(_CACHE)
 
 
 def remember_limits(entries: dict[bytes, float]) -> None:
     """Adopt limits solved elsewhere (see :func:`known_limits`)."""
-    _CACHE.update(entries)
+    with _CACHE_LOCK:
+        _CACHE.update(entries)
 
 
 def stability_limit(p, chain) -> float:

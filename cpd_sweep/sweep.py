@@ -12,9 +12,11 @@ by the stability limit, held to one thread so its rounding cannot depend on the 
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import sys
+import threading
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -39,18 +41,36 @@ from cpd_sweep.sweepfile import Compute, Sweep, is_address, load_sweep
 # (measured), which is 20 % of a 2 s point at 18 ms. Chunks take every n-th point (strided),
 # so each holds a mix of cheap and dear points and one task per worker still balances.
 TARGET_TASK_S = 2.0
-_BLAS_LIMITED = False
 MAX_PRIMED_LIMITS = 16  # channel limits (two per string), see prime_limits
 
 
-def _single_threaded_blas() -> None:
-    """Hold BLAS to one thread in this process (once): the stability limit's eigenvalues of
-    small matrices are up to 10x slower multithreaded (2 cores, 81 nodes, under load), and
-    the thread count could change their rounding, hence ``dt = "auto"``."""
-    global _BLAS_LIMITED  # noqa: PLW0603 (a per-process flag, not model state)
-    if not _BLAS_LIMITED:
-        threadpool_limits(limits=1, user_api="blas")
-        _BLAS_LIMITED = True
+class _SingleThreadedBlas(contextlib.ContextDecorator):
+    """Context manager (and decorator): BLAS held to one thread in this process while any sweep work runs in
+    it (the driver's :func:`execute`, a task), restored when the last one leaves. The stability
+    limit's eigenvalues of small matrices are up to 10x slower multithreaded (2 cores, 81 nodes,
+    under load), and the thread count could change their rounding, hence ``dt = "auto"``. The
+    BLAS setting is process-wide, so overlapping users (threads) are counted, not nested."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._users = 0
+        self._limiter = None
+
+    def __enter__(self):
+        with self._lock:
+            if self._users == 0:
+                self._limiter = threadpool_limits(limits=1, user_api="blas")
+            self._users += 1
+
+    def __exit__(self, *exc):
+        with self._lock:
+            self._users -= 1
+            if self._users == 0:
+                self._limiter.restore_original_limits()
+                self._limiter = None
+
+
+single_threaded_blas = _SingleThreadedBlas()
 
 
 def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
@@ -68,28 +88,30 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     -------
     list of PointRecord
     """
-    _single_threaded_blas()
-    remember_limits(limits or {})
-    out = []
-    for index, overrides in points:
-        start = time.perf_counter()
-        try:
-            r = run_point(merged_params(preset, overrides), solver, output)
-        except Exception as exc:  # any failure of one point must not stop the sweep
-            out.append(PointRecord(index, PointStatus.failed, f"{type(exc).__name__}: {exc}",
-                                   _nan_summary(), elapsed=time.perf_counter() - start))
-            continue
-        bad = r.status != Status.ok
-        msg = ["the state diverged (non-finite or blown up); the run stopped there"] if bad else []
-        if r.history_out_of_range:
-            msg.append(f"delay history clamped {r.history_out_of_range} times")
-        has = bool(trace_rows) and r.traces.shape[1] > 0
-        out.append(PointRecord(
-            index, PointStatus.non_finite if bad else PointStatus.ok, "; ".join(msg), r.summary,
-            r.traces[0].copy() if has else None,
-            r.traces[list(trace_rows)].astype("float32") if has else None, r.dt, r.n_steps,
-            r.n_nodes, r.history_out_of_range, time.perf_counter() - start))
-    return out
+    with single_threaded_blas:
+        remember_limits(limits or {})
+        return [_point_record(index, overrides, preset, solver, output, trace_rows)
+                for index, overrides in points]
+
+
+def _point_record(index, overrides, preset, solver, output, trace_rows) -> PointRecord:
+    """One grid point run into its record; a failure becomes a ``failed`` record."""
+    start = time.perf_counter()
+    try:
+        r = run_point(merged_params(preset, overrides), solver, output)
+    except Exception as exc:  # any failure of one point must not stop the sweep
+        return PointRecord(index, PointStatus.failed, f"{type(exc).__name__}: {exc}",
+                           _nan_summary(), elapsed=time.perf_counter() - start)
+    bad = r.status != Status.ok
+    msg = ["the state diverged (non-finite or blown up); the run stopped there"] if bad else []
+    if r.history_out_of_range:
+        msg.append(f"delay history clamped {r.history_out_of_range} times")
+    has = bool(trace_rows) and r.traces.shape[1] > 0
+    return PointRecord(
+        index, PointStatus.non_finite if bad else PointStatus.ok, "; ".join(msg), r.summary,
+        r.traces[0].copy() if has else None,
+        r.traces[list(trace_rows)].astype("float32") if has else None, r.dt, r.n_steps,
+        r.n_nodes, r.history_out_of_range, time.perf_counter() - start)
 
 
 def _nan_summary():
@@ -103,13 +125,13 @@ def warm_up() -> float:
     other: concurrent first compiles of the same cached function race on the cache files.
     """
     start = time.perf_counter()
-    _single_threaded_blas()
     # An 80-element pipe-only string: the size of the usual strings, so the first real point
     # does not pay the process's first eigenvalue problem of that size (LAPACK workspace, page
     # faults), yet a string no shipped sweep uses, so no point's own work is done here.
     p = merged_params(None, {"pipe_length": 2000.0, "collar_length": 0.0,
                              "element_length": 25.0})
-    run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
+    with single_threaded_blas:
+        run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
     return time.perf_counter() - start
 
 
@@ -256,6 +278,7 @@ class SweepRun:
     timings: dict = field(default_factory=dict)
 
 
+@single_threaded_blas  # the synchronous and threads schedulers run the tasks in here
 def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
             scheduler: str | None = None, workers: int | None = None,
             chunk_size: int | str | None = None, resume: bool = False, fresh: bool = False,
@@ -287,7 +310,6 @@ def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
                       f"({compute.scheduler}, {compute.workers} workers, chunk_size {n_chunk}); "
                       f"{before} of {sweep.grid.size} "
                       f"points on disk, {len(todo)} to compute; git {git_commit()[:12]}")
-        _single_threaded_blas()
         t_setup = time.perf_counter()
         t_warm = warm_up() if todo else 0.0
         progress = Progress(sweep.name, sweep.grid.size, before, sum(

@@ -61,3 +61,28 @@ def test_tabulated_boundary_matches_the_direct_search():
     from cpd_sweep.stability import boundary_radius
     directions = np.exp(1j * np.linspace(np.pi / 2, np.pi, 3001))
     assert np.max(np.abs(boundary_radius(directions) / rk4_radius(directions) - 1)) < 1e-6
+
+
+class ClearedByAnotherThread(dict):
+    """A limit memo that another thread clears right after each look-up: the check-then-index
+    race of the threads scheduler (issue 16), made certain."""
+
+    def __contains__(self, key):
+        found = super().__contains__(key)
+        self.clear()
+        return found
+
+    def get(self, key, default=None):
+        value = super().get(key, default)
+        self.clear()
+        return value
+
+
+def test_the_limit_memo_survives_a_clear_by_another_thread(monkeypatch):
+    from cpd_sweep import stability
+    chain = build_chain(make_params({}))
+    args = (chain.inertia, chain.torsional_stiffness, chain.torsional_damping, 1e4, 500.0)
+    expected = stability._channel_limit(*args)
+    monkeypatch.setattr(stability, "_CACHE", ClearedByAnotherThread())
+    assert stability._cached_channel_limit(*args) == expected   # solved, then remembered
+    assert stability._cached_channel_limit(*args) == expected   # found, then cleared at once

@@ -197,3 +197,17 @@ def test_a_point_that_really_diverges_first_leaves_the_time_axis_intact(tmp_path
     assert np.isnan(ds.bit_rotary_speed.isel(time=-1)).all()
     # the sample times k stride dt, computed here
     np.testing.assert_allclose(ds.time.values, np.arange(61) * 25 * 2e-4, rtol=1e-12, atol=0)
+
+
+def test_a_sweep_gives_the_session_its_blas_threads_back(tmp_path):
+    """Sweeps hold BLAS to one thread while they run; a notebook session keeps its own count."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_threads()
+        if not before or max(before) < 2:
+            pytest.skip("this BLAS runs one thread only: nothing to give back")
+        execute(parse_sweep(TINY), tmp_path / "b.nc", scheduler="threads", quiet=True)
+        assert blas_threads() == before
