@@ -25,7 +25,8 @@ class Chain:
     mass, inertia : (n,) kg, kg m2
     axial_stiffness, torsional_stiffness : (n - 1,) N/m, N m/rad (element i joins nodes i, i+1)
     axial_damping, torsional_damping : (n - 1,) N s/m, N m s/rad
-    depth : (n,) m, position of each node below the top (the bit at the total length)
+    depth : (n,) m, position of each node below the top (the bit at the total length); NaN
+        for a string given as ``lumped`` masses and stiffnesses, which has no lengths
     """
 
     mass: np.ndarray
@@ -96,7 +97,7 @@ def _chain_from_lumped(p) -> Chain:
     ct = lp.get("element_torsional_damping")
     ca = p.rayleigh_alpha * mass[:-1] + p.rayleigh_beta * ka if ca is None else np.array(ca)
     ct = p.rayleigh_alpha * inertia[:-1] + p.rayleigh_beta * kt if ct is None else np.array(ct)
-    return Chain(mass, inertia, ka, kt, ca, ct, depth=np.arange(mass.size, dtype=float))
+    return Chain(mass, inertia, ka, kt, ca, ct, depth=np.full(mass.size, np.nan))
 
 
 def buoyancy_factor(p) -> float:

@@ -127,11 +127,6 @@ class Grid:
         """``"axial_impact_amplitude = 5000, mode = 'cpd'"`` for point ``index``."""
         return ", ".join(f"{k} = {_fmt(v)}" for k, v in self.coords(index).items())
 
-    def index_of(self, coords: dict) -> int:
-        """Flat index of the point at the given coordinate values (every axis named)."""
-        pos = [a.values.index(coords[a.name]) for a in self.axes]
-        return int(np.ravel_multi_index(pos, self.shape))
-
 
 def _fmt(v) -> str:
     return repr(v) if isinstance(v, str) else f"{v:g}"

@@ -14,7 +14,7 @@ from cpd_sweep import kernels
 from cpd_sweep.chain import Chain, buoyancy_factor, build_chain
 from cpd_sweep.metrics import SUMMARY_NAMES
 from cpd_sweep.numerics.accumulate import N_ACC
-from cpd_sweep.numerics.history import history_init, ring_size
+from cpd_sweep.numerics.history import M_OUT_OF_RANGE, history_init, ring_size
 from cpd_sweep.physics.bit_rock import bit_rock_force
 from cpd_sweep.physics.layout import (LAW_CODES, MOTION_CODES, N_CHAIN_ROWS, N_DIAG, N_TRACES,
                                       ROW_C_AXIAL, ROW_C_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
@@ -234,4 +234,4 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output()) -> RunRes
     work = np.zeros((6, max(4 * n, n + N_DIAG)))
     status = kernels.integrate(rec[0], chain_table(p, chain), y, hist, meta, work, traces,
                                np.zeros(N_ACC), summary)
-    return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[3]), n)
+    return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[M_OUT_OF_RANGE]), n)

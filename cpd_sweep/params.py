@@ -210,10 +210,7 @@ def _check_sections(sections, prefix):
         raise ValueError(f"{prefix}sections: needs at least one section")
     for i, s in enumerate(sections):
         where = f"{prefix}sections[{i}]"
-        for key in s:
-            if key not in SECTION_KEYS:
-                raise ValueError(f"{where}.{key}: unknown key{suggest(key, SECTION_KEYS)}; "
-                                 f"allowed: {', '.join(SECTION_KEYS)}")
+        check_keys(s, SECTION_KEYS, f"{where}.")
         for key in SECTION_KEYS:
             if key not in s:
                 raise ValueError(f"{where}.{key}: missing")
@@ -231,10 +228,7 @@ def _check_sections(sections, prefix):
 
 def _check_lumped(lumped, prefix):
     where = f"{prefix}lumped"
-    for key in lumped:
-        if key not in LUMPED_KEYS:
-            raise ValueError(f"{where}.{key}: unknown key{suggest(key, LUMPED_KEYS)}; "
-                             f"allowed: {', '.join(LUMPED_KEYS)}")
+    check_keys(lumped, LUMPED_KEYS, f"{where}.")
     for key in LUMPED_KEYS[:4]:
         if key not in lumped:
             raise ValueError(f"{where}.{key}: missing (give all of {', '.join(LUMPED_KEYS[:4])})")

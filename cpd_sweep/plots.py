@@ -15,8 +15,8 @@ import numpy as np
 import xarray as xr
 
 from cpd_sweep.grading import load_table
+from cpd_sweep.numerics.accumulate import RAD_S_TO_RPM
 
-RAD_S_TO_RPM = 60.0 / (2.0 * np.pi)
 RAD_TO_REV = 1.0 / (2.0 * np.pi)
 BAND_COLOURS = {"safe": "#d9f0d3", "moderate": "#fee8c8", "severe": "#f4cccc"}
 # (variable, severity index whose bands shade the panel, axis label). Sa is stored with units

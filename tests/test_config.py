@@ -1,6 +1,7 @@
 """Bad input is rejected before anything compiles or runs, with the key, value and range."""
 import math
 
+import numpy as np
 import pytest
 
 from cpd_sweep.config import parse_case
@@ -80,6 +81,24 @@ def test_sections_and_lumped_are_checked():
         make_params({"lumped": {"node_mass": [1.0, 2.0], "node_inertia": [1.0, 1.0],
                                 "element_axial_stiffness": [1.0, 2.0],
                                 "element_torsional_stiffness": [1.0]}})
+
+
+def test_a_section_or_lumped_block_that_is_no_table_is_named():
+    with pytest.raises(ValueError, match=r"^params.sections\[0\]: must be a table$"):
+        make_params({"sections": [100.0]})
+    with pytest.raises(ValueError, match=r"^params.lumped: must be a table$"):
+        make_params({"lumped": [1.0, 2.0]})
+    with pytest.raises(ValueError, match=r"params.lumped.node_mas: unknown key.*'node_mass'"):
+        make_params({"lumped": {"node_mas": [1.0]}})
+
+
+def test_a_lumped_string_has_no_node_depths():
+    """Masses and stiffnesses carry no lengths: depth [m] is NaN, not the node number."""
+    from cpd_sweep.chain import build_chain
+    chain = build_chain(make_params({"lumped": {
+        "node_mass": [1e3, 2e3], "node_inertia": [10.0, 20.0],
+        "element_axial_stiffness": [1e6], "element_torsional_stiffness": [1e3]}}))
+    assert chain.depth.shape == (2,) and np.isnan(chain.depth).all()
 
 
 def test_dt_above_the_stability_limit_states_the_limit():

@@ -23,7 +23,6 @@ N_CHAIN_ROWS = 8
 WAVEFORM_CODES = {"sine": 0, "rectified_sine": 1, "half_sine": 2}
 LAW_CODES = {"none": 0, "detournay": 1}
 MOTION_CODES = {"simulated": 0, "imposed": 1}
-DELAY_RULES = ("previous_blade", "deepest_cut")
 
 RUN_DTYPE = np.dtype([
     ("V0", "f8"), ("Omega0", "f8"),                     # top-drive feed m/s, speed rad/s
