@@ -69,3 +69,18 @@ def test_cache_folder_follows_numba_cache_dir(tmp_path):
     assert folder.parent == tmp_path / "cpd_sweep"
     assert folder.name == f"kernels-{kernel_cache.sources_digest()}"
     assert kernel_cache.kernel_cache_dir("").parent == kernel_cache.user_cache_root()
+
+
+def test_discovery_follows_relative_imports_into_any_folder(tmp_path):
+    """A reorganised package: kernel modules in new folders, relative imports, a constants
+    module without numba; the I/O module and the package's __init__ stay out."""
+    files = {"__init__.py": "from pkg import io\n", "io.py": "import json\n",
+             "core/__init__.py": "", "core/consts.py": "G = 9.81\n",
+             "core/law.py": "from .consts import G\nfrom ..tools.jit import jit\n",
+             "tools/__init__.py": "", "tools/jit.py": "import numba\n"}
+    for name, text in files.items():
+        (tmp_path / "pkg" / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / "pkg" / name).write_text(text)
+    found = {p.relative_to(tmp_path / "pkg").as_posix()
+             for p in kernel_cache.kernel_sources(tmp_path / "pkg")}
+    assert found == {"core/law.py", "core/consts.py", "tools/jit.py"}

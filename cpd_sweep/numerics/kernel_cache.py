@@ -7,9 +7,9 @@ numba would load the previous ``integrate`` from disk and run the old law. With 
 named by a hash of all the sources the kernels are compiled from, any edit (a ``git pull`` on
 an editable install included) starts a fresh folder instead.
 
-The sources are discovered, not listed: every module of the package that imports numba or an
-``njit*`` decorator, plus every package module those import, transitively (so the constants of
-``physics.layout`` count). Folders of earlier sources stay behind (a few MB each); delete them
+The sources are discovered, not listed: every module of the package that imports numba or a
+``*jit*`` decorator, plus every package module those import, transitively (so the constants of
+``physics.layout`` count), wherever a reorganisation puts them. Folders of earlier sources stay behind (a few MB each); delete them
 at will.
 """
 from __future__ import annotations
@@ -37,7 +37,7 @@ def _module_file(module: str, package_dir: Path) -> Path | None:
 
 
 def _imports(path: Path, package_dir: Path) -> tuple[set[str], bool]:
-    """(dotted modules ``path`` imports, whether it imports numba or an ``njit*`` decorator)."""
+    """(dotted modules ``path`` imports, whether it imports numba or a ``*jit*`` decorator)."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     # the package this module's relative imports start from
     package = [package_dir.name, *path.relative_to(package_dir).parent.parts]
@@ -56,7 +56,7 @@ def _imports(path: Path, package_dir: Path) -> tuple[set[str], bool]:
             modules.add(module)
             modules.update(f"{module}.{alias.name}" for alias in node.names)  # submodules
             jit |= module.split(".")[0] == "numba" \
-                or any(alias.name.startswith("njit") for alias in node.names)
+                or any("jit" in alias.name for alias in node.names)
     return modules, jit
 
 
@@ -71,7 +71,7 @@ def kernel_sources(package_dir: Path = PACKAGE_DIR) -> list[Path]:
 
     # parse only the files that can be seeds (text test first: parsing every file is slow)
     todo = [path for path in package_dir.rglob("*.py")
-            if any(word in path.read_text(encoding="utf-8") for word in ("numba", "njit"))
+            if any(word in path.read_text(encoding="utf-8") for word in ("numba", "jit"))
             and imports(path)[1]]
     found = set()
     while todo:
