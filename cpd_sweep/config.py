@@ -14,6 +14,9 @@ A case file (one run)::
     [output]                   # stride
     [severity]                 # optional: a grading table shaped like
                                # cpd_sweep/data/severity_table.toml's [severity]
+    [initial]                  # optional: start from the final state saved in a result file
+    from_file = "results/x.nc" # (relative to the current folder); sets initial_state = "file"
+    point = {axial_impact_amplitude = 5e3}  # a result with several states: which one
 
 Merge order: schema defaults <- preset <- ``[params]``. Every unknown key, wrong type or
 out-of-range value raises ``ValueError`` naming the key path, before anything is compiled or run.
@@ -27,8 +30,9 @@ from importlib import resources
 from pathlib import Path
 
 from cpd_sweep.grading import SeverityTable, load_table
-from cpd_sweep.model import Output, Solver, check_solver
+from cpd_sweep.model import Output, Solver, check_solver, check_start
 from cpd_sweep.params import Params, check_keys, make_params, suggest
+from cpd_sweep.state import read_state
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,8 @@ class Case:
     output: Output
     text: str
     severity: SeverityTable | None = None  # None: the shipped default table
+    initial: str | None = None  # result file whose final state starts the run
+    initial_point: dict | None = None  # coordinates of the state in a multi-state result
 
 
 def list_presets() -> list[str]:
@@ -98,21 +104,53 @@ def make_output(table: dict, prefix: str = "output.") -> Output:
     return Output(stride=stride)
 
 
+def parse_initial(table, overrides) -> tuple[str | None, dict | None]:
+    """``(from_file, point)`` of an ``[initial]`` table (``(None, None)`` without one), checked
+    against the ``[params]`` overrides' ``initial_state``."""
+    given = overrides.get("initial_state") if isinstance(overrides, dict) else None
+    if table is None:
+        if given == "file":
+            raise ValueError("params.initial_state = \"file\": name the file in [initial] "
+                             "from_file = \"results/x.nc\"")
+        return None, None
+    check_keys(table, ["from_file", "point"], "initial.")
+    from_file = table.get("from_file")
+    if not isinstance(from_file, str) or not from_file:
+        raise ValueError(f"initial.from_file = {from_file!r}: must be the path of a result "
+                         "file (a string)")
+    if given not in (None, "file"):
+        raise ValueError(f"params.initial_state = {given!r}: [initial] from_file starts the run "
+                         "from a saved state; give one start, not both")
+    point = table.get("point")
+    if point is not None and (not isinstance(point, dict) or not point):
+        raise ValueError("initial.point: must be a table of dimension = value, e.g. "
+                         "point = {axial_impact_amplitude = 5e3}")
+    return from_file, point
+
+
 def parse_case(text: str) -> Case:
     """Parse a case file's text."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"not valid TOML: {exc}") from None
-    check_keys(doc, ["case", "params", "solver", "output", "severity"], "")
+    check_keys(doc, ["case", "params", "solver", "output", "severity", "initial"], "")
     head = doc.get("case", {})
     check_keys(head, ["name", "description", "preset"], "case.")
     preset = head.get("preset")
-    return Case(name=str(head.get("name", "case")), description=str(head.get("description", "")),
-                preset=preset, params=merged_params(preset, doc.get("params", {})),
+    overrides = doc.get("params", {})
+    from_file, point = parse_initial(doc.get("initial"), overrides)
+    if from_file is not None:
+        overrides = dict(overrides, initial_state="file")
+    case = Case(name=str(head.get("name", "case")), description=str(head.get("description", "")),
+                preset=preset, params=merged_params(preset, overrides),
+                initial=from_file, initial_point=point,
                 solver=make_solver(doc.get("solver", {})),
                 output=make_output(doc.get("output", {})), text=text,
                 severity=load_table({"severity": doc["severity"]}) if "severity" in doc else None)
+    if from_file is not None:  # checked before anything runs (the run reads it again)
+        check_start(case.params, case.solver, read_state(from_file, point))
+    return case
 
 
 def load_case(path: str | Path) -> Case:

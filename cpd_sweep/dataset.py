@@ -15,6 +15,7 @@ from cpd_sweep.grading import GRADE_VARS, grade, load_table
 from cpd_sweep.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model import Status
 from cpd_sweep.outputs import TRACE_VARS
+from cpd_sweep.state import state_coords, state_variables
 
 STATUS_ATTRS = {
     "long_name": "run status",
@@ -71,10 +72,12 @@ def provenance_attrs() -> dict:
 
 
 def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
-                case_text: str = "", severity=None) -> xr.Dataset:
+                case_text: str = "", severity=None, start_source: str = "") -> xr.Dataset:
     """One run as a Dataset: traces over ``time``, summaries and their severity grades (from
     ``severity``, a ``grading.SeverityTable``; default the shipped reconstruction) as 0-d
-    variables, and ``status``."""
+    variables, ``status``, and the final state (``state_*`` over ``node`` and
+    ``history_slot``, see ``cpd_sweep.state``) that a later run can start from;
+    ``start_source`` names the state this run started from, if any."""
     time = result.traces[0]
     data = {}
     for i, var in enumerate(TRACE_VARS[1:], start=1):
@@ -91,8 +94,12 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
         data[var.name] = ((), value, {"units": var.units, "long_name": var.long_name}
                           if var.units else {"long_name": var.long_name})
     data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
-    ds = xr.Dataset(data, coords={"time": ("time", time, {"units": "s", "long_name": "time",
-                                                            "standard_name": "time"})})
+    coords = {"time": ("time", time, {"units": "s", "long_name": "time",
+                                      "standard_name": "time"})}
+    if result.final_state is not None:
+        data.update(state_variables(result.final_state))
+        coords.update(state_coords(result.final_state))
+    ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(provenance_attrs())
     ds.attrs.update({
         "title": title,
@@ -108,5 +115,6 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
         "n_nodes": result.n_nodes,
         "history_out_of_range": result.history_out_of_range,
         "severity_table": table.description,
+        "initial_state_source": start_source or params.initial_state,
     })
     return ds

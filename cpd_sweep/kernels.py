@@ -53,7 +53,8 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     hist, meta : delay history (``numerics.history``), initialised
     work : (6, max(4 n, n + N_DIAG)) float64 scratch (RK4 stages, stage state; row 5: element
         forces, then diagnostics)
-    trace : (N_TRACES, n_out) float64, filled every ``stride`` steps from step 0 (n_out may be 0)
+    trace : (N_TRACES, n_out) float64, filled at every step ``k`` with ``step0 + k`` a multiple
+        of ``stride`` (n_out may be 0); step ``k`` is at ``t = t0 + (step0 + k) dt``
     acc : (N_ACC,) float64 accumulator scratch; summary : (N_SUMMARY,) float64 output
     Window for the summaries: every step ``n_transient <= step <= n_steps`` (both ends).
     """
@@ -73,9 +74,9 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     status = STATUS_OK
     acc_reset(acc)
     for step in range(p.n_steps + 1):
-        t = step * dt
+        t = p.t0 + (p.step0 + step) * dt  # a restart continues the step count exactly
         rhs(t, y_v, k1_v, p, rows, hist, meta, f, diag)
-        if p.stride > 0 and step % p.stride == 0 and col < n_out:
+        if p.stride > 0 and (p.step0 + step) % p.stride == 0 and col < n_out:
             _record(trace, col, t, y, k1, diag, n)
             col += 1
         if step >= p.n_transient:

@@ -21,6 +21,8 @@ from cpd_sweep.physics.layout import (LAW_CODES, MOTION_CODES, N_CHAIN_ROWS, N_D
                                       ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, RUN_DTYPE,
                                       WAVEFORM_CODES)
 from cpd_sweep.stability import stability_limit
+from cpd_sweep.state import (State, check_compatible, continued_time, final_state,
+                             steps_between)
 
 
 class Status(enum.IntEnum):
@@ -36,7 +38,9 @@ class Solver:
 
     dt : float [s] or "auto" (``dt_safety`` times the RK4 stability limit of the linearised
         string, and at most 1/50 of the impact period when impacts are on)
-    t_end : float [s], simulated time; t_transient : float [s], start of the analysis window
+    t_end : float [s], end of the run and t_transient : float [s], start of the analysis
+        window, both on the run's time axis (which a run started from a saved state continues
+        from the saved time)
     history_resolution : grid spacing of the delay history in units of ``Omega0 * dt``
     history_sectors : angle span of the history ring in blade sectors ``2 pi / N``; backward
         rotation deeper than ``(history_sectors - 1)`` sectors is clamped (counted)
@@ -68,6 +72,7 @@ class RunResult:
     n_steps: int
     history_out_of_range: int
     n_nodes: int
+    final_state: State | None = None  # what a later run can start from (``state``)
 
 
 def steady_loads(p) -> tuple[float, float, float]:
@@ -191,8 +196,10 @@ def check_solver(solver: Solver) -> None:
                          "allowed (1, 100]")
 
 
-def run_record(p, dt: float, solver: Solver, output: Output) -> np.ndarray:
-    """The kernel's run record (a 1-element recarray of ``RUN_DTYPE``)."""
+def run_record(p, dt: float, solver: Solver, output: Output, t0: float = 0.0,
+               step0: int = 0) -> np.ndarray:
+    """The kernel's run record (a 1-element recarray of ``RUN_DTYPE``); the kernel's step
+    ``k`` is at ``t0 + (step0 + k) dt`` (a fresh run: 0, 0)."""
     rec = np.zeros(1, RUN_DTYPE).view(np.recarray)
     values = dict(
         V0=p.feed_velocity, Omega0=p.rotary_speed, k0a=p.top_axial_stiffness,
@@ -202,11 +209,13 @@ def run_record(p, dt: float, solver: Solver, output: Output) -> np.ndarray:
         mu=p.friction_coefficient, gamma=p.bit_geometry_factor, Fa=p.axial_impact_amplitude,
         Ft=p.torsional_impact_amplitude, omega_impact=2.0 * math.pi * p.impact_frequency,
         phase_a=p.axial_impact_phase, phase_t=p.torsional_impact_phase,
+        impact_start=p.impact_start_time, impact_ramp=p.impact_ramp_time,
+        impact_stop=p.impact_stop_time,
         waveform=WAVEFORM_CODES[p.impact_waveform], law=LAW_CODES[p.bit_rock_law],
         axial_imposed=MOTION_CODES[p.axial_motion],
-        torsional_imposed=MOTION_CODES[p.torsional_motion], dt=dt,
-        n_steps=math.ceil(solver.t_end / dt - 1e-9), stride=output.stride,
-        n_transient=math.ceil(solver.t_transient / dt - 1e-9),
+        torsional_imposed=MOTION_CODES[p.torsional_motion], t0=t0, step0=step0, dt=dt,
+        n_steps=steps_between(t0, step0, dt, solver.t_end), stride=output.stride,
+        n_transient=steps_between(t0, step0, dt, solver.t_transient),
         stick_threshold=p.stick_threshold,
         passes=p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1)
     for key, val in values.items():
@@ -214,24 +223,68 @@ def run_record(p, dt: float, solver: Solver, output: Output) -> np.ndarray:
     return rec
 
 
-def run_point(p, solver: Solver = Solver(), output: Output = Output()) -> RunResult:
-    """Simulate one parameter set; never raises for a run that goes non-finite (status)."""
+def trace_count(step0: int, n_steps: int, stride: int) -> int:
+    """Trace samples of a run: the steps ``step0 .. step0 + n_steps`` that are multiples of
+    ``stride`` (counted on the continued step axis, so a restart samples the long run's
+    instants)."""
+    if stride <= 0:
+        return 0
+    return (step0 + n_steps) // stride - (step0 + stride - 1) // stride + 1
+
+
+def history_span(p, solver: Solver) -> float:
+    """Angle [rad] the delay history ring must span behind the front: ``history_sectors``
+    blade sectors, and at least ``passes + 1`` for ``delay_rule = "deepest_cut"``."""
+    passes = p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1
+    return max(solver.history_sectors, passes + 1.0) * 2.0 * math.pi / p.blade_count
+
+
+def check_start(p, solver: Solver, start: State | None, n_nodes: int | None = None) -> None:
+    """Raise ValueError if ``start`` (a saved state) cannot start this run, or if
+    ``p.initial_state = "file"`` and ``start`` do not go together."""
+    if (p.initial_state == "file") != (start is not None):
+        raise ValueError("params.initial_state = \"file\" and a start state go together: "
+                         + ("name the file ([initial] from_file, or simulate(initial=...))"
+                            if start is None else f"got a start state with initial_state = "
+                            f"{p.initial_state!r}"))
+    if start is None:
+        return
+    check_compatible(start, n_nodes or build_chain(p).n_nodes, history_span(p, solver))
+    if not solver.t_end > start.time:
+        raise ValueError(f"solver.t_end = {solver.t_end!r} s: must be after the start "
+                         f"state's time {start.time!r} s (from {start.source}); t_end is "
+                         "on the continued time axis")
+
+
+def run_point(p, solver: Solver = Solver(), output: Output = Output(),
+              start: State | None = None) -> RunResult:
+    """Simulate one parameter set; never raises for a run that goes non-finite (status).
+
+    ``start``: the saved state to start from, required by ``p.initial_state = "file"`` (and
+    only then); the run continues its time axis to ``solver.t_end``."""
     check_solver(solver)
     chain = build_chain(p)
-    dt = resolve_dt(p, chain, solver)
-    rec = run_record(p, dt, solver, output)
     n = chain.n_nodes
-    y, (theta_ref, u_ref, du_dphi, t_ref, dt_dphi) = initial_state(p, chain)
+    check_start(p, solver, start, n)
+    dt = resolve_dt(p, chain, solver)
     dphi = solver.history_resolution * p.rotary_speed * dt
-    sectors = max(solver.history_sectors, rec.passes[0] + 1.0)  # passes + 1 sectors at least
-    hist = np.zeros((4, ring_size(sectors * 2.0 * math.pi / p.blade_count, dphi)))
     meta = np.zeros(4)
-    history_init(hist, meta, dphi, y[3 * n - 1], theta_ref, u_ref, du_dphi, t_ref, dt_dphi)
+    if start is None:
+        t0, step0 = 0.0, 0
+        y, (theta_ref, u_ref, du_dphi, t_ref, dt_dphi) = initial_state(p, chain)
+        hist = np.zeros((4, ring_size(history_span(p, solver), dphi)))
+        history_init(hist, meta, dphi, y[3 * n - 1], theta_ref, u_ref, du_dphi, t_ref,
+                     dt_dphi)
+    else:
+        t0, step0 = continued_time(start, dt)
+        y, hist = start.y.copy(), start.hist.copy()
+        meta[:3] = start.meta
+    rec = run_record(p, dt, solver, output, t0, step0)
     n_steps = int(rec.n_steps[0])
-    n_out = n_steps // output.stride + 1 if output.stride > 0 else 0
-    traces = np.full((N_TRACES, n_out), np.nan)
+    traces = np.full((N_TRACES, trace_count(step0, n_steps, output.stride)), np.nan)
     summary = np.full(len(SUMMARY_NAMES), np.nan)
     work = np.zeros((6, max(4 * n, n + N_DIAG)))
     status = kernels.integrate(rec[0], chain_table(p, chain), y, hist, meta, work, traces,
                                np.zeros(N_ACC), summary)
-    return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[3]), n)
+    return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[3]), n,
+                     final_state(y, hist, meta, t0, step0 + n_steps, dt))

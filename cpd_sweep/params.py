@@ -118,13 +118,27 @@ SCHEMA: tuple[Field, ...] = (
       100.0, source="assumed in phase with the axial impact"),
     F("impact_waveform", "", "sine", "impact waveform w",
       choices=("sine", "rectified_sine", "half_sine"), source="paper Fig. 6: sinusoidal"),
+    F("impact_start_time", "s", 0.0, "time at which the CPD tool starts (the amplitudes begin "
+      "to rise)", 0.0, 1e7,
+      source="0: on from t = 0, as in the paper; later starts let stick-slip develop first "
+             "(issue 11)"),
+    F("impact_ramp_time", "s", 0.0, "duration of the C2 smoothstep ramp of the amplitudes from "
+      "0 to 1 at the start (and from 1 to 0 at the stop)", 0.0, 1e6,
+      source="0: switched on abruptly, as in the paper; a ramp of a few impact periods removes "
+             "the net impulse of the switched-on sine (docs/model.md)"),
+    F("impact_stop_time", "s", math.inf, "time at which the CPD tool stops (the amplitudes "
+      "begin to fall)", 0.0, None,
+      source="inf (the default): never stops; must be >= impact_start_time + "
+             "impact_ramp_time"),
     # --- model options ---
     F("bit_rock_law", "", "detournay", "bit-rock interaction law", choices=("detournay", "none")),
     F("axial_motion", "", "simulated", "axial channel: simulated, or imposed at V0",
       choices=("simulated", "imposed")),
     F("torsional_motion", "", "simulated", "torsional channel: simulated, or imposed at Omega0",
       choices=("simulated", "imposed")),
-    F("initial_state", "", "steady", "initial state", choices=("steady", "rest")),
+    F("initial_state", "", "steady", "initial state: built (steady, rest) or the saved final "
+      "state of an earlier run (file; the file is named by [initial] from_file)",
+      choices=("steady", "rest", "file")),
     F("delay_rule", "", "previous_blade", "surface the depth of cut is measured from: the "
       "previous blade's path (the paper's Eq. 13-14) or the deepest of the last passes",
       choices=("previous_blade", "deepest_cut")),
@@ -293,6 +307,11 @@ def make_params(values: dict | None = None, *, prefix: str = "params.") -> Param
 
 def validate(p: Params, prefix: str = "params.") -> None:
     """Cross-field checks (each raises ValueError naming the key)."""
+    if p.impact_stop_time < p.impact_start_time + p.impact_ramp_time:
+        raise ValueError(f"{prefix}impact_stop_time = {p.impact_stop_time!r}: must be >= "
+                         f"impact_start_time + impact_ramp_time = "
+                         f"{p.impact_start_time + p.impact_ramp_time!r} s (the ramp up ends "
+                         "before the ramp down begins)")
     if p.sections is None and p.lumped is None:
         for part in ("pipe", "collar"):
             od = getattr(p, f"{part}_outer_diameter")

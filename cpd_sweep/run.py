@@ -14,10 +14,13 @@ from cpd_sweep.dataset import run_dataset
 from cpd_sweep.io import write_netcdf
 from cpd_sweep.model import Output, Solver, run_point
 from cpd_sweep.params import Params, make_params
+from cpd_sweep.state import State, read_state
 
 
 def simulate(params: Params | dict | None = None, solver: Solver | None = None,
-             output: Output | None = None, *, title: str = "cpd_sweep run",
+             output: Output | None = None, *,
+             initial: str | Path | xr.Dataset | State | None = None,
+             initial_point: dict | None = None, title: str = "cpd_sweep run",
              case_text: str = "", severity=None) -> xr.Dataset:
     """Simulate one parameter set and return a labelled Dataset.
 
@@ -27,27 +30,45 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
     solver : Solver (dt [s] or "auto", t_end [s], t_transient [s], ...); default ``Solver()``
     output : Output (trace stride); default ``Output()``
     severity : grading.SeverityTable for the levels and bands; default the shipped table
+    initial : start from a saved final state instead of ``params.initial_state``'s built one:
+        a result file, a result Dataset or a ``state.State`` (``initial_state`` becomes
+        "file"; the perturbation parameters do not apply). ``solver.t_end`` is then on the
+        continued time axis (after the saved time).
+    initial_point : for a result holding several states, the one to take, by coordinate
+        values, e.g. ``{"axial_impact_amplitude": 5e3}``
 
     Returns
     -------
     xarray.Dataset with bit and top traces over ``time`` [s], 0-d summary metrics over the
     window ``t >= t_transient``, their severity levels and bands, and a ``status`` flag
-    (0 ok, 1 non_finite).
+    (0 ok, 1 non_finite), and the final state (``state_*`` variables) to restart from.
     """
     if not isinstance(params, Params):
         params = make_params(params)
     solver = solver or Solver()
     output = output or Output()
-    result = run_point(params, solver, output)
+    start = None
+    if initial is not None:
+        start = read_state(initial, initial_point)
+        params = params.replace(initial_state="file")
+    result = run_point(params, solver, output, start)
     return run_dataset(result, params, solver, output, title=title, case_text=case_text,
-                       severity=severity)
+                       severity=severity, start_source=_describe(start, initial_point))
+
+
+def _describe(start: State | None, point: dict | None) -> str:
+    if start is None:
+        return ""
+    where = f" at {point}" if point else ""
+    return f"file {start.source}{where}: saved state at t = {start.time!r} s"
 
 
 def run_case(case: Case | str | Path, out_path: str | Path) -> xr.Dataset:
     """Run a case file (or a parsed :class:`Case`) and write its NetCDF file atomically."""
     if not isinstance(case, Case):
         case = load_case(case)
-    ds = simulate(case.params, case.solver, case.output,
+    ds = simulate(case.params, case.solver, case.output, initial=case.initial,
+                  initial_point=case.initial_point,
                   title=f"{case.name}: {case.description}".rstrip(": "), case_text=case.text,
                   severity=case.severity)
     write_netcdf(ds, out_path)

@@ -292,6 +292,11 @@ def parse_sweep(text: str, path: str = "") -> Sweep:
     base = doc.get("params", {})
     merged_params(preset, base)  # [params] alone, so its errors name params.<key>
     grid = Grid(_parse_axes(doc.get("axes"), base), dict(base))
+    starts = [base.get("initial_state")] + [v for a in grid.axes
+                                            for v in a.sets.get("initial_state", ())]
+    if "file" in starts:
+        raise ValueError("params.initial_state = \"file\": sweeps cannot start from a saved "
+                         "state yet; run the point as a case file with [initial] from_file")
     solver = make_solver(doc.get("solver", {}))
     output = _parse_output(doc.get("output", {}), grid)
     if output.traces and solver.dt == "auto":

@@ -7,6 +7,15 @@ Waveforms ``w`` (named option ``impact_waveform``, mapped to ints in ``layout.WA
   mean ``2/pi``;
 - ``half_sine`` (2): ``max(sin(x), 0)``, one half-sine blow per period with a rest between blows,
   mean ``1/pi``: the usual idealisation of a hammer striking an anvil.
+
+Schedule: the amplitudes are multiplied by an envelope ``e(t)`` (:func:`impact_envelope`) that
+rises from 0 to 1 over ``[start, start + ramp]`` and falls back to 0 over ``[stop, stop + ramp]``
+along the quintic smoothstep ``g(x) = 10 x^3 - 15 x^4 + 6 x^5`` (C2: the load and its first
+two time derivatives have no jump beyond those of the waveform itself). With ``ramp = 0`` the
+envelope is a step; with ``start = 0, ramp = 0, stop = inf`` it is exactly 1.0 for every
+``t >= 0``, so the load is bit for bit the unscheduled one. Why a ramp: a sine switched on
+abruptly gives the bit a net impulse ``F cos(2 pi f start + phase) / (2 pi f)``; the ramp
+scales it by ``|G(2 pi f ramp)|``, ``G`` the Fourier transform of ``g'`` (docs/model.md).
 """
 import math
 
@@ -22,3 +31,32 @@ def waveform(kind, x):
     if kind == 1:
         return abs(s)
     return s if s > 0.0 else 0.0
+
+
+@njit
+def smoothstep(x):
+    """Quintic smoothstep ``g(x) = 10 x^3 - 15 x^4 + 6 x^5`` clamped to [0, 1] outside."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * x * (x * (6.0 * x - 15.0) + 10.0)
+
+
+@njit
+def impact_envelope(t, start, ramp, stop):
+    """Envelope ``e(t)`` in [0, 1] of the impact amplitudes (see module docstring): 0 before
+    ``start`` [s], up over ``ramp`` [s], 1 until ``stop`` [s], down over ``ramp``, then 0."""
+    if t < start:
+        return 0.0
+    on = smoothstep((t - start) / ramp) if ramp > 0.0 else 1.0
+    if t < stop:
+        return on
+    off = 1.0 - smoothstep((t - stop) / ramp) if ramp > 0.0 else 0.0
+    return on * off
+
+
+@njit
+def impact_load(amplitude, kind, omega, phase, envelope, t):
+    """The load ``amplitude e w(omega t + phase)`` [N or N m] the right-hand side applies."""
+    return amplitude * envelope * waveform(kind, omega * t + phase)

@@ -32,7 +32,9 @@ RUN_DTYPE = np.dtype([
     ("zeta", "f8"), ("wear", "f8"), ("mu", "f8"), ("gamma", "f8"),
     ("Fa", "f8"), ("Ft", "f8"), ("omega_impact", "f8"),  # N, N m, rad/s (2 pi f)
     ("phase_a", "f8"), ("phase_t", "f8"),
+    ("impact_start", "f8"), ("impact_ramp", "f8"), ("impact_stop", "f8"),  # s (schedule)
     ("waveform", "i8"), ("law", "i8"), ("axial_imposed", "i8"), ("torsional_imposed", "i8"),
+    ("t0", "f8"), ("step0", "i8"),  # time of the kernel's step k: t0 + (step0 + k) dt  [s]
     ("dt", "f8"), ("n_steps", "i8"), ("stride", "i8"), ("n_transient", "i8"),
     ("stick_threshold", "f8"),
     ("passes", "i8"),  # blade paths searched for the surface: 1 (paper) or deepest_cut_passes

@@ -8,7 +8,8 @@ Axial (u positive downward), for node i with element forces ``F_i = k_i (u_{i+1}
     m_b a_b = -F_{n-2} + Fa w(2 pi f t + phase_a) - W_b + f_B m_b g        (bit, Eq. 4)
 
 and the same for torsion with ``k0t (theta_0 - Omega0 t) + c0t (omega_0 - Omega0)`` at the top,
-``Ft w(...) - T_b`` at the bit and no weight. Our copy of the paper has two typos that are fixed
+``Ft w(...) - T_b`` at the bit and no weight. Both impact loads carry the schedule's
+envelope ``e(t)`` (``physics.impact``). Our copy of the paper has two typos that are fixed
 here: its damping matrix C_a reads "c_1a + k_2a" (it is c_1a + c_2a), and its torque vector T_e
 uses c_a0 (it is c_0t).
 
@@ -22,7 +23,7 @@ import math
 from cpd_sweep.numerics.history import history_lookup_deepest
 from cpd_sweep.numerics.jit import njit, njit_inline
 from cpd_sweep.physics.bit_rock import bit_rock_force
-from cpd_sweep.physics.impact import waveform
+from cpd_sweep.physics.impact import impact_envelope, impact_load
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       ROW_C_AXIAL, ROW_C_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
                                       ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, ROW_ZERO)
@@ -90,17 +91,18 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
     for i in range(n):
         du[i] = v[i]
         dth[i] = om[i]
+    env = impact_envelope(t, p.impact_start, p.impact_ramp, p.impact_stop)
     if p.axial_imposed == 1:
         for i in range(n):
             dv[i] = 0.0
     else:
-        fa = p.Fa * waveform(p.waveform, p.omega_impact * t + p.phase_a)
+        fa = impact_load(p.Fa, p.waveform, p.omega_impact, p.phase_a, env, t)
         chain_acceleration(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
                            rows[ROW_WEIGHT], -hook, fa - wob, f, dv)
     if p.torsional_imposed == 1:
         for i in range(n):
             dom[i] = 0.0
     else:
-        ft = p.Ft * waveform(p.waveform, p.omega_impact * t + p.phase_t)
+        ft = impact_load(p.Ft, p.waveform, p.omega_impact, p.phase_t, env, t)
         chain_acceleration(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION],
                            rows[ROW_C_TORSION], rows[ROW_ZERO], surface_torque, ft - tob, f, dom)
