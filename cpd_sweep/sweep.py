@@ -54,7 +54,7 @@ def _single_threaded_blas() -> None:
 
 
 def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
-              trace_rows: tuple, limits: dict | None = None) -> list:
+              trace_rows: tuple, limits: dict | None = None, start_state=None) -> list:
     """Run grid points (the dask task); a failing point becomes a record, never an exception.
 
     Parameters
@@ -63,6 +63,8 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     preset : str or None; solver, output : Solver, Output (trace stride in steps)
     trace_rows : rows of ``RunResult.traces`` to return as float32, besides the time row [s]
     limits : stability limits the driver solved already (``stability.known_limits``)
+    start_state : state.State of ``[initial] from_file``, for the points with initial_state
+        "file"
 
     Returns
     -------
@@ -74,7 +76,9 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     for index, overrides in points:
         start = time.perf_counter()
         try:
-            r = run_point(merged_params(preset, overrides), solver, output)
+            p = merged_params(preset, overrides)
+            r = run_point(p, solver, output,
+                          start_state if p.initial_state == "file" else None)
         except Exception as exc:  # any failure of one point must not stop the sweep
             out.append(PointRecord(index, PointStatus.failed, f"{type(exc).__name__}: {exc}",
                                    _nan_summary(), elapsed=time.perf_counter() - start))
@@ -303,7 +307,8 @@ def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
         t_fan = time.perf_counter()
         if chunks:
             _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
-                              trace_rows, prime_limits(sweep, todo)), compute, on_result,
+                              trace_rows, prime_limits(sweep, todo), sweep.start), compute,
+                     on_result,
                      progress.begin)
         t_done = time.perf_counter()
         progress.close()

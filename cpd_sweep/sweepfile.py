@@ -2,8 +2,9 @@
 
 Tables: ``[sweep]`` (name, description, preset), ``[params]`` (overrides of the preset, SI),
 ``[axes]`` (one entry per output dimension), ``[solver]``, ``[output]`` (summary, traces,
-stride, reference), ``[compute]`` (scheduler, workers, chunk_size) and an optional
-``[severity]`` grading table. Every unknown key, empty axis or impossible value raises
+stride, reference), ``[compute]`` (scheduler, workers, chunk_size), an optional
+``[severity]`` grading table and an optional ``[initial]`` (``from_file``, ``point``: every
+point with ``initial_state = "file"`` starts from that saved state, as a case file does). Every unknown key, empty axis or impossible value raises
 ``ValueError`` naming its key path, and every grid point's parameters are validated, before
 anything is compiled or run.
 """
@@ -17,15 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
-from cpd_sweep.config import list_presets, make_solver, merged_params
+from cpd_sweep.config import list_presets, make_solver, merged_params, parse_initial
 from cpd_sweep.grading import SeverityTable, load_table
 from cpd_sweep.grid import Axis, Grid, field_of, same_parameter, validate_points
 from cpd_sweep.metrics import SUMMARY_NAMES
-from cpd_sweep.model import Output, Solver
+from cpd_sweep.model import Output, Solver, check_start
 from cpd_sweep.params import FIELDS, check_keys, check_value, suggest
 from cpd_sweep.physics.layout import TRACE_NAMES
+from cpd_sweep.state import State, read_state
 
-TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity")
+TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial")
 HEAD_KEYS = ("name", "description", "preset")
 OUTPUT_KEYS = ("summary", "traces", "stride", "reference")
 COMPUTE_KEYS = ("scheduler", "workers", "chunk_size")
@@ -81,6 +83,7 @@ class Sweep:
     text: str
     sha256: str
     path: str = ""
+    start: State | None = None  # the saved state of [initial] from_file
 
 
 
@@ -290,13 +293,18 @@ def parse_sweep(text: str, path: str = "") -> Sweep:
                          f"{suggest(str(preset), list_presets())}; available: "
                          f"{', '.join(list_presets())}")
     base = doc.get("params", {})
+    from_file, point = parse_initial(doc.get("initial"), base)
     merged_params(preset, base)  # [params] alone, so its errors name params.<key>
-    grid = Grid(_parse_axes(doc.get("axes"), base), dict(base))
+    axes = _parse_axes(doc.get("axes"), base)
+    if (from_file is not None and "initial_state" not in base
+            and not any("initial_state" in a.sets for a in axes)):
+        base = dict(base, initial_state="file")  # [initial] alone: every point from the file
+    grid = Grid(axes, dict(base))
     starts = [base.get("initial_state")] + [v for a in grid.axes
                                             for v in a.sets.get("initial_state", ())]
-    if "file" in starts:
-        raise ValueError("params.initial_state = \"file\": sweeps cannot start from a saved "
-                         "state yet; run the point as a case file with [initial] from_file")
+    if "file" in starts and from_file is None:
+        raise ValueError("initial_state = \"file\": name the file in [initial] from_file = "
+                         "\"results/x.nc\"")
     solver = make_solver(doc.get("solver", {}))
     output = _parse_output(doc.get("output", {}), grid)
     if output.traces and solver.dt == "auto":
@@ -305,8 +313,19 @@ def parse_sweep(text: str, path: str = "") -> Sweep:
     severity = _parse_severity(doc["severity"]) if "severity" in doc else None
     compute = _parse_compute(doc.get("compute", {}))
     validate_points(grid, preset)
+    digest = hashlib.sha256(text.encode())
+    start = None
+    if from_file is not None and output.traces:
+        raise ValueError("output.traces: a sweep started from [initial] from_file keeps "
+                         "summaries only for now (the results' time axis starts at 0)")
+    if from_file is not None:  # its content is part of the sweep's identity (--resume)
+        start = read_state(from_file, point)
+        digest.update(Path(from_file).read_bytes())
+        first = merged_params(preset, grid.overrides(0), prefix="")
+        if first.initial_state == "file":
+            check_start(first, solver, start)
     return Sweep(name, str(head.get("description", "")), preset, grid, solver, output, compute,
-                 severity, text, hashlib.sha256(text.encode()).hexdigest(), str(path))
+                 severity, text, digest.hexdigest(), str(path), start)
 
 
 def load_sweep(path: str | Path) -> Sweep:

@@ -134,10 +134,9 @@ def test_another_step_continues_the_time_axis(pieces):
     assert int(ds["status"]) == 0
 
 
-def test_cli_refuses_another_string_and_sweeps_from_files(tmp_path, pieces):
+def test_cli_refuses_another_string(tmp_path, pieces):
     import subprocess
     import sys
-    from cpd_sweep.sweepfile import parse_sweep
     path = write_netcdf(pieces[0], tmp_path / "eighty_one.nc")
     case = tmp_path / "coarse.toml"
     case.write_text(f'[case]\npreset = "paper"\n[params]\nelement_length = 50.0\n'
@@ -146,5 +145,33 @@ def test_cli_refuses_another_string_and_sweeps_from_files(tmp_path, pieces):
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "error:" in proc.stderr and "81 nodes" in proc.stderr and "41 nodes" in proc.stderr
-    with pytest.raises(ValueError, match="sweeps cannot start from a saved state yet"):
+
+
+def test_sweep_points_start_from_a_file(tmp_path, pieces):
+    """Every point of a sweep with [initial] starts from the saved state: its summaries are
+    those of the same restart run alone, bit for bit; an axis over initial_state mixes file
+    and built starts."""
+    from cpd_sweep.sweep import execute
+    from cpd_sweep.sweepfile import parse_sweep
+    path = write_netcdf(pieces[0], tmp_path / "half.nc")
+    params = "\n".join(f"{k} = {v!r}".replace("'", '"') for k, v in PAPER_REST.items()
+                       if k not in ("initial_state", "torsional_impact_amplitude"))
+    text = (f'[sweep]\nname = "from_file"\npreset = "paper"\n[params]\n{params}\n'
+            f'[axes]\ntorsional_impact_amplitude = [0.0, 1000.0]\n'
+            f'initial_state = ["file", "rest"]\n[solver]\ndt = {DT}\nt_end = 1.0\n'
+            f'[initial]\nfrom_file = "{path}"\n')
+    ds = execute(parse_sweep(text), tmp_path / "s.nc", scheduler="synchronous",
+                 quiet=True).dataset
+    for ft in (0.0, 1000.0):
+        alone = simulate(_params(torsional_impact_amplitude=ft), Solver(dt=DT, t_end=1.0),
+                         Output(stride=0), initial=path)
+        fresh = simulate(_params(torsional_impact_amplitude=ft), Solver(dt=DT, t_end=1.0),
+                         Output(stride=0))
+        for var in ("S1", "Sa", "bit_speed_max", "penetration"):
+            got = ds[var].sel(torsional_impact_amplitude=ft)
+            assert got.sel(initial_state="file").values == alone[var].values, var
+            assert got.sel(initial_state="rest").values == fresh[var].values, var
+    with pytest.raises(ValueError, match=r"name the file in \[initial\] from_file"):
         parse_sweep('[params]\ninitial_state = "file"\n[axes]\nimpact_frequency = [10, 20]\n')
+    with pytest.raises(ValueError, match="output.traces: a sweep started from"):
+        parse_sweep(text + '[output]\ntraces = ["bit_rotary_speed"]\n')
