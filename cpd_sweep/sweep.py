@@ -77,8 +77,10 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
         start = time.perf_counter()
         try:
             p = merged_params(preset, overrides)
-            r = run_point(p, solver, output,
-                          start_state if p.initial_state == "file" else None)
+            if p.initial_state == "file":
+                r = run_point(p, solver, output, start_state)
+            else:
+                r = run_point(p, solver, output)
         except Exception as exc:  # any failure of one point must not stop the sweep
             out.append(PointRecord(index, PointStatus.failed, f"{type(exc).__name__}: {exc}",
                                    _nan_summary(), elapsed=time.perf_counter() - start))
