@@ -77,7 +77,7 @@ single_threaded_blas = _SingleThreadedBlas()
 
 
 def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
-              trace_rows: tuple, limits: dict | None = None) -> list:
+              trace_rows: tuple, limits: dict | None = None, start_state=None) -> list:
     """Run grid points (the dask task); a failing point becomes a record, never an exception.
 
     Parameters
@@ -86,6 +86,8 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     preset : str or None; solver, output : Solver, Output (trace stride in steps)
     trace_rows : rows of ``RunResult.traces`` to return as float32, besides the time row [s]
     limits : stability limits the driver solved already (``stability.known_limits``)
+    start_state : state.State of ``[initial] from_file``, for the points with initial_state
+        "file"
 
     Returns
     -------
@@ -93,15 +95,21 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     """
     with single_threaded_blas:
         remember_limits(limits or {})
-        return [_point_record(index, overrides, preset, solver, output, trace_rows)
-                for index, overrides in points]
+        return [_point_record(index, overrides, preset, solver, output, trace_rows,
+                              start_state) for index, overrides in points]
 
 
-def _point_record(index, overrides, preset, solver, output, trace_rows) -> PointRecord:
-    """One grid point run into its record; a failure becomes a ``failed`` record."""
+def _point_record(index, overrides, preset, solver, output, trace_rows,
+                  start_state=None) -> PointRecord:
+    """One grid point run into its record; a failure becomes a ``failed`` record.
+    ``start_state`` is used by the points whose ``initial_state`` is ``"file"``."""
     start = time.perf_counter()
     try:
-        r = run_point(merged_params(preset, overrides), solver, output)
+        p = merged_params(preset, overrides)
+        if p.initial_state == "file":
+            r = run_point(p, solver, output, start_state)
+        else:
+            r = run_point(p, solver, output)
     except Exception as exc:  # any failure of one point must not stop the sweep
         return PointRecord(index, PointStatus.failed, f"{type(exc).__name__}: {exc}",
                            _nan_summary(), elapsed=time.perf_counter() - start)
@@ -410,8 +418,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
             t_fan = time.perf_counter()
             if chunks:
                 _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
-                                  trace_rows, prime_limits(sweep, todo)), compute, on_result,
-                         progress.begin, client)
+                                  trace_rows, prime_limits(sweep, todo), sweep.start),
+                         compute, on_result, progress.begin, client)
         except BaseException:
             journal.close()
             raise
