@@ -17,19 +17,44 @@ import argparse
 import shlex
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 COMMANDS = ("run", "sweep", "plot", "calibrate", "compare")
-SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size")
+SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size", "max_points")
 
 
 def _chunk(text: str):
     return text if text == "auto" else int(text)
 
 
+def _count(text: str) -> int:
+    """A whole number >= 1 (``--max-points``; also ``1e7``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = 0.0
+    if not (1 <= value < float("inf")) or value != int(value):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number >= 1")
+    return int(value)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        """``error: <argument>: <problem>`` first (the usage after it), exit 2."""
+        self.exit(2, f"error: {message}\n{self.format_usage()}")
+
+
+def _error(args, exc) -> int:
+    """Print ``error: <input file>: <message>`` (``error: <path>: ...`` for a problem with
+    another path, e.g. the output), and return the exit code of bad input, 2."""
+    from cpd_sweep.preflight import PathError
+    where = "" if isinstance(exc, PathError) else f"{args.file}: "
+    print(f"error: {where}{exc}", file=sys.stderr)
+    return 2
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m cpd_sweep",
+    ap = _Parser(prog="python -m cpd_sweep",
                                  description="Drill-string vibration under compound percussive "
                                              "drilling: one case, or a sweep over a grid.",
                                  epilog="`python -m cpd_sweep FILE.toml [options]` is short "
@@ -54,6 +79,8 @@ def _parser() -> argparse.ArgumentParser:
         g.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
         g.add_argument("--chunk-size", type=_chunk, default=None,
                        help="points per task, or auto (default)")
+        g.add_argument("--max-points", type=_count, default=None, metavar="N",
+                       help="refuse grids of more than N points (default 1000000)")
         g.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     p = sub.add_parser("plot", help="plot a result file to PNG (needs matplotlib: the plot extra)")
     p.add_argument("file", type=Path, help="NetCDF result file of a case or a sweep")
@@ -94,11 +121,11 @@ def main(argv: list[str] | None = None) -> int:
         return _calibrate(args)
     if args.command == "compare":
         return _compare(args)
+    from cpd_sweep.config import parse_toml, read_text
     try:
-        doc = tomllib.loads(args.file.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        print(f"error: {args.file}: {exc}", file=sys.stderr)
-        return 2
+        doc = parse_toml(read_text(args.file))
+    except (OSError, ValueError) as exc:
+        return _error(args, exc)
     if "sweep" in doc or args.command == "sweep":
         return _sweep(args, given)
     if "case" not in doc:
@@ -115,13 +142,14 @@ def main(argv: list[str] | None = None) -> int:
 
 def _case(args) -> int:
     from cpd_sweep.config import load_case  # import after parsing so --help is instant
+    from cpd_sweep.preflight import check_case
     from cpd_sweep.run import run_case
+    out = args.output or Path("results") / f"{args.file.stem}.nc"
     try:
         case = load_case(args.file)
+        check_case(case, out)  # the output path, dt, memory: before anything runs
     except (OSError, ValueError) as exc:
-        print(f"error: {args.file}: {exc}", file=sys.stderr)
-        return 2
-    out = args.output or Path("results") / f"{args.file.stem}.nc"
+        return _error(args, exc)
     start = time.perf_counter()
     ds = run_case(case, out)
     status = int(ds["status"])
@@ -133,9 +161,11 @@ def _case(args) -> int:
 
 def _sweep(args, argv) -> int:
     from cpd_sweep.sweep import execute
-    from cpd_sweep.sweepfile import load_sweep
+    from cpd_sweep.sweepfile import MAX_POINTS, check_scheduler, load_sweep
     try:
-        sweep = load_sweep(args.file)
+        if args.scheduler is not None:
+            check_scheduler(args.scheduler, "--scheduler")
+        sweep = load_sweep(args.file, args.max_points or MAX_POINTS)
         if args.workers is not None and args.workers < 1:
             raise ValueError(f"--workers {args.workers}: must be >= 1")
         if args.resume and args.fresh:
@@ -147,8 +177,7 @@ def _sweep(args, argv) -> int:
                       quiet=args.quiet,
                       command="python -m cpd_sweep " + " ".join(map(shlex.quote, argv)))
     except (OSError, ValueError) as exc:
-        print(f"error: {args.file}: {exc}", file=sys.stderr)
-        return 2
+        return _error(args, exc)
     except KeyboardInterrupt:
         print(f"\n{sweep.name}: interrupted; finished points are kept, continue with "
               "--resume", file=sys.stderr)
@@ -167,26 +196,28 @@ def _sweep(args, argv) -> int:
 
 def _dry_run(sweep, args) -> int:
     from cpd_sweep.grid import NS_PER_STATE_STEP, point_costs
+    from cpd_sweep.preflight import available_memory, check_sweep, format_bytes, sweep_memory
     from cpd_sweep.store import header_for
     from cpd_sweep.sweep import _duration
-    from cpd_sweep.sweepfile import is_address
+    from cpd_sweep.sweepfile import Compute, is_address
     grid, out = sweep.grid, sweep.output
+    c = sweep.compute
+    sched = args.scheduler or c.scheduler
+    workers = 1 if sched == "synchronous" else args.workers or c.workers
+    target = args.output or Path("results") / f"{sweep.name}.nc"
+    compute = Compute(sched, workers, args.chunk_size or c.chunk_size)
     costs = point_costs(grid, sweep.preset, sweep.solver, exact=True)
     print(f"{sweep.name}: {sweep.description} ({args.file}, sha256 {sweep.sha256[:12]})")
     print(f"grid: {grid.size} points = " + " x ".join(f"{a.name} {len(a)}" for a in grid.axes))
     for a in grid.axes:
-        vals = ", ".join(repr(v) if isinstance(v, str) else f"{v:g}" for v in a.values)
-        print(f"  {a.name}" + (f" [{a.units}]" if a.units else "") + f": {vals}")
+        print(f"  {a.name}" + (f" [{a.units}]" if a.units else "") + f": {_listed(a.values)}")
         for key, zipped in a.sets.items():
             if key != a.name:
-                print(f"    {key}: " + ", ".join(f"{v:g}" if not isinstance(v, str) else v
-                                                 for v in zipped))
+                print(f"    {key}: {_listed(zipped)}")
     s = sweep.solver
     print(f"solver: dt {s.dt} s, t_end {s.t_end} s, t_transient {s.t_transient} s")
-    sched = args.scheduler or sweep.compute.scheduler
-    workers = 1 if sched == "synchronous" else args.workers or sweep.compute.workers
     nodes = sorted({int(n) // 4 for n in costs.n_states})
-    print(f"cost: {int(costs.n_steps.sum()):.4g} steps, {costs.state_steps:.4g} state-steps "
+    print(f"cost: {costs.total_steps:.4g} steps, {costs.state_steps:.4g} state-steps "
           f"(steps x states summed over points; nodes {nodes[0]}"
           + (f"-{nodes[-1]}" if len(nodes) > 1 else "") + ")")
     wall = costs.seconds() / min(workers, grid.size) if not is_address(sched) else None
@@ -195,19 +226,38 @@ def _dry_run(sweep, args) -> int:
     n_time = header_for(sweep)["n_time"]
     n_vars = len(out.summary) + 9 + (1 if out.reference else 0)  # + grades, status, dt...
     size = grid.size * (8 * n_vars + 4 * len(out.traces) * n_time)
-    print(f"output: {args.output or Path('results') / (sweep.name + '.nc')}: "
+    print(f"output: {target}: "
           f"{len(out.summary)} summaries, {len(out.traces)} traces x {n_time} samples, "
           f"about {size / 1e6:.3g} MB before compression")
+    driver, on_workers = sweep_memory(sweep, compute)
+    free = available_memory()
+    print(f"memory: about {format_bytes(driver + on_workers)} (results {format_bytes(driver)}, "
+          f"local workers {format_bytes(on_workers)})"
+          + (f", {format_bytes(free)} available" if free is not None else ""))
+    alike = "" if costs.count == 1 else f" (and {costs.count - 1} more points alike)"
     for index, msg in list(costs.errors.items())[:20]:
-        print(f"will fail: {grid.describe(index)}: {msg}")
+        print(f"will fail: {grid.describe(index)}: {msg}{alike}")
     if len(costs.errors) > 20:
-        print(f"will fail: ... and {len(costs.errors) - 20} more points")
+        print(f"will fail: ... and {(len(costs.errors) - 20) * costs.count} more points")
+    check_sweep(sweep, target, compute)  # what the run would refuse: after the report
     return 0
+
+
+def _listed(values, head: int = 6, tail: int = 3) -> str:
+    """Axis values for the dry run: all of them, or the first and last few of a long axis."""
+    def fmt(v):
+        return repr(v) if isinstance(v, str) else f"{v:g}"
+    if len(values) <= head + tail + 1:
+        return ", ".join(map(fmt, values))
+    return (", ".join(map(fmt, values[:head])) + f", ... ({len(values) - head - tail} more), "
+            + ", ".join(map(fmt, values[-tail:])))
 
 
 def _calibrate(args) -> int:
     from cpd_sweep.calibrate import calibrate, load_calibration
+    from cpd_sweep.sweepfile import check_scheduler
     try:
+        check_scheduler(args.scheduler, "--scheduler")
         cal = load_calibration(args.file)
         if args.workers is not None and args.workers < 1:
             raise ValueError(f"--workers {args.workers}: must be >= 1")
@@ -235,7 +285,11 @@ def _compare(args) -> int:
     if not args.folder.is_dir():
         print(f"error: {args.folder}: not a folder", file=sys.stderr)
         return 2
-    table = paper.markdown(paper.report(args.folder))
+    try:
+        table = paper.markdown(paper.report(args.folder))
+    except ValueError as exc:  # a file that is not its study's sweep, or unreadable
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     print(table)
     if args.output:
         args.output.write_text(table + "\n")

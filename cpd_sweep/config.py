@@ -27,8 +27,8 @@ from importlib import resources
 from pathlib import Path
 
 from cpd_sweep.grading import SeverityTable, load_table
-from cpd_sweep.model import Output, Solver, check_solver
-from cpd_sweep.params import Params, check_keys, make_params, suggest
+from cpd_sweep.model import Output, Solver, check_output, check_solver
+from cpd_sweep.params import Params, check_keys, check_table, make_params, suggest
 
 
 @dataclass(frozen=True)
@@ -51,9 +51,16 @@ def list_presets() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
+def check_preset(name, key: str = "case.preset") -> None:
+    """Raise ValueError naming ``key`` unless ``name`` is a shipped preset (or None)."""
+    if name is not None and (not isinstance(name, str) or name not in list_presets()):
+        raise ValueError(f"{key} = {name!r}: unknown preset{suggest(str(name), list_presets())}; "
+                         f"available: {', '.join(list_presets())}")
+
+
 def preset_values(name: str, key: str = "case.preset") -> dict:
     """The ``[params]`` table of a shipped preset."""
-    if name not in list_presets():
+    if not isinstance(name, str) or name not in list_presets():
         raise ValueError(f"{key} = {name!r}: unknown preset{suggest(name, list_presets())}; "
                          f"available: {', '.join(list_presets())}")
     text = (resources.files("cpd_sweep") / "presets" / f"{name}.toml").read_text()
@@ -62,6 +69,7 @@ def preset_values(name: str, key: str = "case.preset") -> dict:
 
 def merged_params(preset: str | None, overrides: dict, prefix: str = "params.") -> Params:
     """Defaults <- preset <- overrides, validated."""
+    check_table(overrides, prefix, "parameter = value")
     values = dict(preset_values(preset)) if preset else {}
     if "rotary_speed_rpm" in overrides:
         values.pop("rotary_speed", None)
@@ -91,23 +99,39 @@ def make_solver(table: dict, prefix: str = "solver.") -> Solver:
 def make_output(table: dict, prefix: str = "output.") -> Output:
     """Validated :class:`Output` from an ``[output]`` table."""
     check_keys(table, ["stride"], prefix)
-    stride = table.get("stride", Output.stride)
-    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 0:
-        raise ValueError(f"{prefix}stride = {stride!r}: must be a whole number >= 0 "
-                         "(0 = summaries only)")
-    return Output(stride=stride)
+    output = Output(stride=table.get("stride", Output.stride))
+    check_output(output, prefix + "stride")
+    return output
+
+
+def read_text(path: str | Path) -> str:
+    """The text of a TOML file; ValueError (not UnicodeDecodeError) if it is not UTF-8."""
+    data = Path(path).read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"not a text file: byte 0x{data[exc.start]:02x} at offset "
+                         f"{exc.start} is not UTF-8; a TOML file must be UTF-8 text") from None
+
+
+def parse_toml(text: str) -> dict:
+    """The document of a TOML text; ValueError naming the line if it is not valid TOML."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"not valid TOML: {exc}") from None
 
 
 def parse_case(text: str) -> Case:
     """Parse a case file's text."""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"not valid TOML: {exc}") from None
+    doc = parse_toml(text)
     check_keys(doc, ["case", "params", "solver", "output", "severity"], "")
     head = doc.get("case", {})
     check_keys(head, ["name", "description", "preset"], "case.")
     preset = head.get("preset")
+    check_preset(preset)
+    for key in ("solver", "output", "severity"):
+        check_table(doc.get(key, {}), key + ".")
     return Case(name=str(head.get("name", "case")), description=str(head.get("description", "")),
                 preset=preset, params=merged_params(preset, doc.get("params", {})),
                 solver=make_solver(doc.get("solver", {})),
@@ -117,4 +141,4 @@ def parse_case(text: str) -> Case:
 
 def load_case(path: str | Path) -> Case:
     """Read and validate a case file."""
-    return parse_case(Path(path).read_text())
+    return parse_case(read_text(path))

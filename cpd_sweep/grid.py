@@ -6,9 +6,10 @@ parameter's value), a *label axis* has free string labels (e.g. ``mode = none | 
 sets parameters zipped to it. Points are numbered in C order over the axes (the last axis
 fastest), which is the order of ``numpy.reshape`` and of the output arrays.
 
-Every point's parameters are checked with :func:`cpd_sweep.config.merged_params` before
+The points' parameters are checked with :func:`cpd_sweep.config.merged_params` before
 anything runs (:func:`validate_points`); :func:`point_costs` gives the step count and state
-size of each point for ``--dry-run`` and for chunking.
+size of the points for ``--dry-run`` and for chunking. Both visit one point per distinct
+structure, not every point, so a grid of many points on a few strings is priced at once.
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cpd_sweep.config import merged_params
-from cpd_sweep.params import FIELDS, RPM
+from cpd_sweep.params import CROSS_FIELD, FIELDS, RPM
 
 # ``rotary_speed_rpm`` is the schema's alias of ``rotary_speed`` (make_params accepts both);
 # as an axis its coordinate is in rpm, so it gets its own declaration.
@@ -37,6 +38,8 @@ FORCING = ("axial_impact_amplitude", "torsional_impact_amplitude", "impact_frequ
            "axial_impact_phase", "torsional_impact_phase", "impact_waveform",
            "initial_bit_axial_velocity_perturbation", "initial_bit_rotary_speed_perturbation",
            "stick_threshold")
+# ... of which these set the step when ``dt = "auto"`` (at most 1/50 of the impact period)
+AUTO_DT_FORCING = ("axial_impact_amplitude", "torsional_impact_amplitude", "impact_frequency")
 
 
 def field_of(name: str):
@@ -149,85 +152,140 @@ def _source(grid: Grid, key: str, index: int) -> str:
     return f"params.{key}"
 
 
-def validate_points(grid: Grid, preset: str | None) -> None:
-    """Build and validate every point's parameters; raise ValueError naming the key path.
+def groups(grid: Grid, axes) -> tuple[np.ndarray, int]:
+    """One point (flat index) per combination of the axes numbered ``axes``, the other axes at
+    their first value, in C order; and how many grid points share each combination."""
+    axes = sorted(axes)
+    sub_shape = [len(grid.axes[k]) for k in axes]
+    n = math.prod(sub_shape)
+    pos = np.zeros((len(grid.axes), n), np.int64)
+    if axes:
+        pos[axes] = np.indices(sub_shape).reshape(len(axes), n)
+    return np.ravel_multi_index(pos, grid.shape), grid.size // n
 
-    Single values were range-checked when the axes were read; this catches what only shows in
-    combination (an inner diameter above the outer one, a zero speed with a steady start...).
-    The message names the file key (``axes.<axis>`` or ``params.<key>``) and the point.
+
+def axes_setting(grid: Grid, keys) -> list[int]:
+    """Numbers of the axes that set at least one parameter of ``keys``."""
+    keys = {same_parameter(k) for k in keys}
+    return [k for k, a in enumerate(grid.axes) if keys & {same_parameter(s) for s in a.sets}]
+
+
+def cost_groups(grid: Grid, solver) -> tuple[np.ndarray, int]:
+    """:func:`groups` of the points that share their string and their step: every
+    combination of the axes that set anything but :data:`FORCING` (with ``dt = "auto"`` the
+    impacts' frequency and amplitudes set the step too)."""
+    ignored = set(FORCING) - (set() if solver.dt != "auto" else set(AUTO_DT_FORCING))
+    return groups(grid, [k for k, a in enumerate(grid.axes)
+                         if not {same_parameter(s) for s in a.sets} <= ignored])
+
+
+def _validate_point(grid: Grid, preset: str | None, index: int) -> None:
+    try:
+        merged_params(preset, grid.overrides(index), prefix="")
+    except ValueError as exc:
+        msg = str(exc)
+        m = _KEY.match(msg)
+        if m:
+            msg = _source(grid, m.group(0), index) + msg[m.end():]
+        raise ValueError(f"{msg} (at grid point {grid.describe(index)})") from None
+
+
+def validate_points(grid: Grid, preset: str | None) -> None:
+    """Build and validate the grid points' parameters; raise ValueError naming the key path.
+
+    Single values were range-checked when the axes were read; this catches what the merge with
+    the preset and ``[params]`` or a combination breaks (an inner diameter above the outer one,
+    an element longer than the string...). Each axis value is built once (the other axes at
+    their first value), then every combination of the axes that set a parameter of
+    ``params.CROSS_FIELD``, the only ones a cross-field check reads: the work grows with the
+    axis lengths, not with the grid size. The message names the file key (``axes.<axis>`` or
+    ``params.<key>``) and the point.
     """
-    for index in range(grid.size):
-        try:
-            merged_params(preset, grid.overrides(index), prefix="")
-        except ValueError as exc:
-            msg = str(exc)
-            m = _KEY.match(msg)
-            if m:
-                msg = _source(grid, m.group(0), index) + msg[m.end():]
-            raise ValueError(f"{msg} (at grid point {grid.describe(index)})") from None
+    once = {0: None}
+    for k, axis in enumerate(grid.axes):
+        for index in groups(grid, [k])[0]:
+            once[int(index)] = None
+    for index in once:
+        _validate_point(grid, preset, index)
+    crossing = axes_setting(grid, CROSS_FIELD)
+    if len(crossing) > 1:
+        for index in groups(grid, crossing)[0]:
+            _validate_point(grid, preset, int(index))
 
 
 @dataclass(frozen=True)
 class Costs:
-    """Per-point size of the work (flat C order), from :func:`point_costs`.
+    """Size of the work, from :func:`point_costs`, per group of points that share their string
+    and step (:func:`cost_groups`; every group has ``count`` points).
 
+    index : int array, a representative point of each group (flat C order)
     n_steps : int array, RK4 steps; n_states : int array, state variables (4 per node);
-    dt : float array [s] (NaN where the point will fail); errors : dict index -> message
+    dt : float array [s] (NaN where the points will fail); errors : dict representative
+    index -> message
     """
 
+    index: np.ndarray
+    count: int
     n_steps: np.ndarray
     n_states: np.ndarray
     dt: np.ndarray
     errors: dict
 
     @property
+    def total_steps(self) -> int:
+        return int(self.n_steps.sum()) * self.count
+
+    @property
     def state_steps(self) -> float:
-        return float(np.sum(self.n_steps.astype(float) * self.n_states))
+        return float(np.sum(self.n_steps.astype(float) * self.n_states)) * self.count
+
+    @property
+    def n_failing(self) -> int:
+        return len(self.errors) * self.count
 
     def seconds(self) -> float:
         """Rough kernel time [s] of the whole grid on one core."""
         ok = np.isfinite(self.dt)
-        return self.state_steps * NS_PER_STATE_STEP * 1e-9 + POINT_SETUP_S * int(ok.sum())
+        return (self.state_steps * NS_PER_STATE_STEP * 1e-9
+                + POINT_SETUP_S * int(ok.sum()) * self.count)
 
 
 def point_costs(grid: Grid, preset: str | None, solver, exact: bool = True) -> Costs:
-    """Steps and states of every point, and the points whose settings ``run_point`` rejects.
+    """Steps and states of the points, and the points whose settings ``run_point`` rejects,
+    one representative per :func:`cost_groups` group (the time grows with the number of
+    distinct strings and steps, not with the grid size).
 
-    ``exact=True`` resolves each point's step as ``run_point`` will (stability limit from the
-    eigenvalues), so a ``dt`` above a point's limit is reported here; points that differ only
-    in :data:`FORCING` share one check when ``dt`` is fixed (with ``dt = "auto"`` the impact
-    frequency sets the step too). ``exact=False`` is the cheap estimate used for chunk sizes:
-    the requested ``dt``, or for ``dt = "auto"`` the first point's step for all.
+    ``exact=True`` resolves each group's step as ``run_point`` will (stability limit from the
+    eigenvalues), so a ``dt`` above a point's limit is reported here. ``exact=False`` is the
+    cheap estimate used for chunk sizes: the requested ``dt``, or for ``dt = "auto"`` the
+    first group's step for all.
     """
     from cpd_sweep.chain import build_chain  # heavy-ish imports only when costs are asked
     from cpd_sweep.model import resolve_dt
 
-    n = grid.size
+    index, count = cost_groups(grid, solver)
+    n = index.size
     steps, states = np.zeros(n, np.int64), np.zeros(n, np.int64)
     dts = np.full(n, np.nan)
-    errors, memo = {}, {}
+    errors = {}
     fallback = None
-    for index in range(n):
-        p = merged_params(preset, grid.overrides(index), prefix="")
+    for g, point in enumerate(index.tolist()):
+        p = merged_params(preset, grid.overrides(point), prefix="")
         chain = build_chain(p)
-        states[index] = 4 * chain.n_nodes
+        states[g] = 4 * chain.n_nodes
         if exact or (solver.dt == "auto" and fallback is None):
-            key = repr(p if solver.dt == "auto" else
-                       p.replace(**{k: FIELDS[k].default for k in FORCING}))
-            if key not in memo:
-                try:
-                    memo[key] = resolve_dt(p, chain, solver)
-                except ValueError as exc:
-                    memo[key] = str(exc)
-            dt = memo[key]
+            try:
+                dt = resolve_dt(p, chain, solver)
+            except ValueError as exc:
+                dt = str(exc)
             fallback = dt if isinstance(dt, float) else fallback
         else:
             dt = float(solver.dt) if solver.dt != "auto" else fallback
         if isinstance(dt, str):
-            errors[index] = dt
+            errors[point] = dt
             continue
         if dt is None:  # auto dt and the first point failed: any positive guess will do
             dt = solver.t_end / 1e5
-        dts[index] = dt
-        steps[index] = math.ceil(solver.t_end / dt - 1e-9)
-    return Costs(steps, states, dts, errors)
+        dts[g] = dt
+        steps[g] = math.ceil(solver.t_end / dt - 1e-9)
+    return Costs(index, count, steps, states, dts, errors)

@@ -169,13 +169,33 @@ def resolve_dt(p, chain: Chain, solver: Solver) -> float:
     if dt > tau0 / 4.0:
         raise ValueError(f"solver.dt = {dt!r} s: must resolve the blade-passing delay "
                          f"2 pi / (N Omega0) = {tau0:.4g} s; allowed (0, {tau0 / 4:.4g}] s")
+    check_steps(solver.t_end, dt)
     return dt
+
+
+# Steps of one run at most: the kernel counts steps in int64, and 2**53 keeps t_end / dt exact
+MAX_STEPS = 2 ** 53
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def check_steps(t_end: float, dt: float, key: str = "solver.t_end") -> None:
+    """Raise ValueError if ``t_end / dt`` steps is more than :data:`MAX_STEPS`."""
+    if t_end / dt > MAX_STEPS:
+        raise ValueError(f"{key} = {t_end!r} s: t_end / dt = {t_end / dt:.3g} steps at dt = "
+                         f"{dt:.3g} s, more than the {MAX_STEPS:.3g} a run can count")
 
 
 def check_solver(solver: Solver) -> None:
     """Raise ValueError naming the key for impossible solver settings."""
-    if not (isinstance(solver.dt, (int, float)) and solver.dt > 0) and solver.dt != "auto":
-        raise ValueError(f"solver.dt = {solver.dt!r}: must be a step > 0 s or \"auto\"")
+    if not (_number(solver.dt) and 0 < solver.dt < math.inf) and solver.dt != "auto":
+        raise ValueError(f"solver.dt = {solver.dt!r}: must be a finite step > 0 s or \"auto\"")
+    for name in ("t_end", "t_transient", "dt_safety", "history_resolution", "history_sectors"):
+        value = getattr(solver, name)
+        if not _number(value) or not math.isfinite(value):
+            raise ValueError(f"solver.{name} = {value!r}: must be a finite number")
     if not solver.t_end > 0:
         raise ValueError(f"solver.t_end = {solver.t_end!r}: must be > 0 s")
     if not 0 <= solver.t_transient < solver.t_end:
@@ -189,6 +209,16 @@ def check_solver(solver: Solver) -> None:
     if not 1 < solver.history_sectors <= 100:
         raise ValueError(f"solver.history_sectors = {solver.history_sectors!r}: "
                          "allowed (1, 100]")
+    if solver.dt != "auto":
+        check_steps(solver.t_end, solver.dt)
+
+
+def check_output(output: Output, key: str = "output.stride") -> None:
+    """Raise ValueError naming the key unless the trace stride is a whole number >= 0."""
+    stride = output.stride
+    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 0:
+        raise ValueError(f"{key} = {stride!r}: must be a whole number >= 0 "
+                         "(0 = summaries only)")
 
 
 def run_record(p, dt: float, solver: Solver, output: Output) -> np.ndarray:
@@ -217,6 +247,7 @@ def run_record(p, dt: float, solver: Solver, output: Output) -> np.ndarray:
 def run_point(p, solver: Solver = Solver(), output: Output = Output()) -> RunResult:
     """Simulate one parameter set; never raises for a run that goes non-finite (status)."""
     check_solver(solver)
+    check_output(output)
     chain = build_chain(p)
     dt = resolve_dt(p, chain, solver)
     rec = run_record(p, dt, solver, output)

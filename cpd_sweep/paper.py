@@ -26,6 +26,7 @@ import xarray as xr
 from cpd_sweep.trends import legs, shape_of, turning_index
 
 REPRODUCED, PARTLY, NOT, NOT_RUN = "reproduced", "partly", "not", "not run"
+SWEEPS = Path(__file__).resolve().parents[1] / "sweeps"  # the shipped studies (source checkout)
 FA, FT, F = "axial_impact_amplitude", "torsional_impact_amplitude", "impact_frequency"
 EPS, LP = "intrinsic_specific_energy", "pipe_length"
 
@@ -389,14 +390,84 @@ def compare(ds: xr.Dataset, study: str | None = None) -> list[Row]:
     return rows
 
 
+def _sweep_difference(got, want) -> str:
+    """The first way sweep ``got`` differs from ``want`` in what the claims read (preset,
+    ``[params]``, axes, solver), as "<theirs>, not <ours>", or "" if it does not."""
+    def grid(sweep):
+        return " x ".join(f"{a.name} {len(a)}" for a in sweep.grid.axes)
+
+    def grading(sweep):  # the thresholds, whatever the table's description
+        t = sweep.severity
+        return None if t is None else (t.Sa, t.S1, t.S2, t.bands)
+    if got.preset != want.preset:
+        return f"preset {got.preset!r}, not {want.preset!r}"
+    if got.grid.base != want.grid.base:
+        keys = sorted(set(got.grid.base) ^ set(want.grid.base) | {
+            k for k in got.grid.base if got.grid.base.get(k) != want.grid.base.get(k)})
+        return f"[params] differ in {', '.join(keys)}"
+    if [(a.name, a.values, a.sets) for a in got.grid.axes] != \
+            [(a.name, a.values, a.sets) for a in want.grid.axes]:
+        return f"a grid of {grid(got)}, not the shipped {grid(want)} or other values"
+    for key in ("dt", "t_end", "t_transient", "dt_safety", "history_resolution",
+                "history_sectors"):
+        theirs, ours = getattr(got.solver, key), getattr(want.solver, key)
+        if theirs != ours:
+            return f"solver.{key} = {theirs!r}, not {ours!r}"
+    if grading(got) != grading(want):
+        return "graded with another [severity] table"
+    return ""
+
+
+def check_study(ds: xr.Dataset, study: str, path: str | Path = "") -> None:
+    """Raise ValueError (the message starts with ``path``) unless ``ds`` holds the results of
+    the study's shipped sweep: its ``sweep_name``, and, where ``sweeps/<study>.toml`` is at
+    hand (a source checkout), the same preset, ``[params]``, axes and solver as that file."""
+    from cpd_sweep.sweepfile import load_sweep, parse_sweep
+    run = f"; run python -m cpd_sweep sweeps/{study}.toml"
+    name = ds.attrs.get("sweep_name")
+    if name != study:
+        if name:
+            it = f"the {name} sweep"
+        elif "case_toml" in ds.attrs:
+            it = f"a single case run, {ds.attrs.get('title', '')!r}"
+        else:
+            it = "not a sweep results file of cpd_sweep: no sweep_name attribute"
+        raise ValueError(f"{path}: not the {study} sweep (it is {it}){run}")
+    shipped = SWEEPS / f"{study}.toml"
+    if not shipped.exists():  # an installed package without the sweep files: the name must do
+        return
+    try:
+        got = parse_sweep(ds.attrs["sweep_toml"], max_points=10 ** 9)
+    except (KeyError, ValueError) as exc:
+        raise ValueError(f"{path}: not the {study} sweep (its sweep_toml attribute is missing "
+                         f"or not a valid sweep file: {exc}){run}") from None
+    diff = _sweep_difference(got, load_sweep(shipped))
+    if diff:
+        raise ValueError(f"{path}: not the {study} sweep of {shipped} (it has {diff}){run}")
+
+
+def open_results(path: str | Path) -> xr.Dataset:
+    """A results file read whole into memory; ValueError naming the path if it cannot be
+    read (truncated, damaged, not NetCDF)."""
+    try:
+        with xr.open_dataset(path) as ds:
+            return ds.load()
+    except (OSError, RuntimeError, ValueError, KeyError) as exc:
+        raise ValueError(f"{path}: cannot be read as a NetCDF results file (truncated or "
+                         f"damaged? {type(exc).__name__}: {exc})") from None
+
+
 def report(results_dir: str | Path = "results") -> list[Row]:
-    """Every claim, evaluated on ``results_dir/<study>.nc`` where that file exists."""
+    """Every claim, evaluated on ``results_dir/<study>.nc`` where that file exists; raises
+    ValueError naming the file for one that is not the study's sweep (:func:`check_study`)
+    or cannot be read."""
     rows = []
     for study in dict.fromkeys(c.study for c in CLAIMS):
         path = Path(results_dir) / f"{study}.nc"
         if path.exists():
-            with xr.open_dataset(path) as ds:
-                rows += compare(ds.load(), study)
+            ds = open_results(path)
+            check_study(ds, study, path)
+            rows += compare(ds, study)
         else:
             rows += [Row(c, "-", NOT_RUN) for c in CLAIMS if c.study == study]
     return rows

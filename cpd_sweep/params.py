@@ -167,11 +167,19 @@ def suggest(name: str, candidates) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
+def check_table(table, prefix: str, example: str = "key = value") -> None:
+    """Raise ValueError naming ``prefix`` (``"params."`` -> ``params``) unless ``table`` is a
+    table (a dict), e.g. for a TOML ``params = 5`` where ``[params]`` was meant."""
+    if not isinstance(table, dict):
+        name = prefix.rstrip(".") or "file"
+        section = f" (a [{name}] section)" if name.isidentifier() else ""
+        raise ValueError(f"{name} = {table!r}: must be a table of {example}{section}")
+
+
 def check_keys(table, allowed, prefix: str) -> None:
     """Raise ValueError naming ``prefix + key`` for a key of ``table`` not in ``allowed`` (with
     the closest allowed name), or when ``table`` is not a table at all."""
-    if not isinstance(table, dict):
-        raise ValueError(f"{prefix.rstrip('.') or 'file'}: must be a table")
+    check_table(table, prefix)
     for key in table:
         if key not in allowed:
             raise ValueError(f"{prefix}{key}: unknown key{suggest(key, allowed)}; "
@@ -206,14 +214,12 @@ def check_value(key_path: str, f: Field, value):
 
 def _check_sections(sections, prefix):
     out = []
-    if not sections:
-        raise ValueError(f"{prefix}sections: needs at least one section")
+    if not isinstance(sections, (list, tuple)) or not sections:
+        raise ValueError(f"{prefix}sections: must be a list of at least one section "
+                         "{length, outer_diameter, inner_diameter}, top to bottom")
     for i, s in enumerate(sections):
         where = f"{prefix}sections[{i}]"
-        for key in s:
-            if key not in SECTION_KEYS:
-                raise ValueError(f"{where}.{key}: unknown key{suggest(key, SECTION_KEYS)}; "
-                                 f"allowed: {', '.join(SECTION_KEYS)}")
+        check_keys(s, SECTION_KEYS, where + ".")
         for key in SECTION_KEYS:
             if key not in s:
                 raise ValueError(f"{where}.{key}: missing")
@@ -231,16 +237,19 @@ def _check_sections(sections, prefix):
 
 def _check_lumped(lumped, prefix):
     where = f"{prefix}lumped"
-    for key in lumped:
-        if key not in LUMPED_KEYS:
-            raise ValueError(f"{where}.{key}: unknown key{suggest(key, LUMPED_KEYS)}; "
-                             f"allowed: {', '.join(LUMPED_KEYS)}")
+    check_keys(lumped, LUMPED_KEYS, where + ".")
     for key in LUMPED_KEYS[:4]:
         if key not in lumped:
             raise ValueError(f"{where}.{key}: missing (give all of {', '.join(LUMPED_KEYS[:4])})")
     out = {}
+    if not isinstance(lumped["node_mass"], (list, tuple)) or not lumped["node_mass"]:
+        raise ValueError(f"{where}.node_mass: must be a list of at least one number (one per "
+                         "node, the bit last)")
     n_nodes = len(lumped["node_mass"])
     for key, val in lumped.items():
+        if not isinstance(val, (list, tuple)) or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in val):
+            raise ValueError(f"{where}.{key}: must be a list of numbers")
         vals = tuple(float(v) for v in val)
         want = n_nodes if key.startswith("node_") else n_nodes - 1
         if len(vals) != want:
@@ -252,8 +261,6 @@ def _check_lumped(lumped, prefix):
             raise ValueError(f"{where}.{key}: every value must be finite and "
                              f"{'> 0' if positive else '>= 0'}")
         out[key] = vals
-    if n_nodes < 1:
-        raise ValueError(f"{where}.node_mass: needs at least one node")
     return out
 
 
@@ -263,6 +270,7 @@ def make_params(values: dict | None = None, *, prefix: str = "params.") -> Param
     Accepts ``rotary_speed_rpm`` as an alias of ``rotary_speed``. Raises ``ValueError`` naming
     the key path, the value and the allowed range for anything unknown or out of range.
     """
+    check_table({} if values is None else values, prefix, "parameter = value")
     values = dict(values or {})
     if "rotary_speed_rpm" in values:
         if "rotary_speed" in values:
@@ -291,12 +299,29 @@ def make_params(values: dict | None = None, *, prefix: str = "params.") -> Param
     return p
 
 
+# Every parameter :func:`validate` reads: a sweep checks each combination of the axes that set
+# one of these (grid.validate_points); every other value is checked on its own.
+CROSS_FIELD = ("pipe_outer_diameter", "pipe_inner_diameter", "collar_outer_diameter",
+               "collar_inner_diameter", "pipe_length", "collar_length", "element_length",
+               "sections", "lumped")
+
+
 def validate(p: Params, prefix: str = "params.") -> None:
-    """Cross-field checks (each raises ValueError naming the key)."""
-    if p.sections is None and p.lumped is None:
+    """Cross-field checks (each raises ValueError naming the key); reads only CROSS_FIELD."""
+    if p.lumped is not None:
+        return
+    if p.sections is None:
         for part in ("pipe", "collar"):
             od = getattr(p, f"{part}_outer_diameter")
             idia = getattr(p, f"{part}_inner_diameter")
             if idia >= od:
                 raise ValueError(f"{prefix}{part}_inner_diameter = {idia!r}: must be smaller than "
                                  f"{part}_outer_diameter = {od!r} m")
+        lengths = {"pipe_length": p.pipe_length, "collar_length": p.collar_length}
+    else:
+        lengths = {f"sections[{i}].length": s["length"] for i, s in enumerate(p.sections)}
+    longest = max(lengths, key=lengths.get)
+    if p.element_length > lengths[longest]:  # every section would be a single element
+        raise ValueError(f"{prefix}element_length = {p.element_length!r} m: longer than the "
+                         f"longest section ({longest} = {lengths[longest]!r} m), which would "
+                         f"be a single element; allowed (0, {lengths[longest]:g}] m")

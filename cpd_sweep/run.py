@@ -14,6 +14,7 @@ from cpd_sweep.dataset import run_dataset
 from cpd_sweep.io import write_netcdf
 from cpd_sweep.model import Output, Solver, run_point
 from cpd_sweep.params import Params, make_params
+from cpd_sweep.preflight import check_case, check_run
 
 
 def simulate(params: Params | dict | None = None, solver: Solver | None = None,
@@ -38,15 +39,18 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
         params = make_params(params)
     solver = solver or Solver()
     output = output or Output()
+    check_run(params, solver, output)  # ValueError now, not a MemoryError after the run
     result = run_point(params, solver, output)
     return run_dataset(result, params, solver, output, title=title, case_text=case_text,
                        severity=severity)
 
 
 def run_case(case: Case | str | Path, out_path: str | Path) -> xr.Dataset:
-    """Run a case file (or a parsed :class:`Case`) and write its NetCDF file atomically."""
+    """Run a case file (or a parsed :class:`Case`) and write its NetCDF file atomically; bad
+    settings or an unusable ``out_path`` raise ValueError before anything runs."""
     if not isinstance(case, Case):
         case = load_case(case)
+    check_case(case, out_path)
     ds = simulate(case.params, case.solver, case.output,
                   title=f"{case.name}: {case.description}".rstrip(": "), case_text=case.text,
                   severity=case.severity)

@@ -25,12 +25,13 @@ from threadpoolctl import threadpool_limits
 
 from cpd_sweep import store
 from cpd_sweep.config import merged_params
-from cpd_sweep.grid import point_costs
+from cpd_sweep.grid import cost_groups, point_costs
 from cpd_sweep.metrics import SUMMARY_NAMES
 from cpd_sweep.dataset import git_commit
 from cpd_sweep.journal import Journal, PointRecord, PointStatus, journal_path
 from cpd_sweep.model import Output, Solver, Status, run_point
 from cpd_sweep.physics.layout import TRACE_NAMES
+from cpd_sweep.preflight import check_sweep
 from cpd_sweep.stability import known_limits, remember_limits
 from cpd_sweep.sweepfile import Compute, Sweep, is_address, load_sweep
 
@@ -114,15 +115,19 @@ def warm_up() -> float:
 
 
 def prime_limits(sweep: Sweep, todo: list) -> dict:
-    """RK4 stability limits of the distinct strings among ``todo``, solved once here in the
-    driver, to hand to every task; each worker would otherwise solve them again (about 15 ms
-    per 81-node string: the main fixed cost of a task of short runs). Skipped (empty) when the
-    grid has more than MAX_PRIMED_LIMITS / 2 distinct strings: those are better solved in
-    parallel by the workers."""
+    """RK4 stability limits of the grid's distinct strings (one point per
+    ``grid.cost_groups`` group, so the time does not grow with the points that share a
+    string), solved once here in the driver, to hand to every task; each worker would otherwise
+    solve them again (about 15 ms per 81-node string: the main fixed cost of a task of short
+    runs). Skipped (empty) when the grid has more than MAX_PRIMED_LIMITS / 2 distinct strings:
+    those are better solved in parallel by the workers. ``todo`` (the points still to run) only
+    says whether there is anything to prime for."""
+    if not todo:
+        return {}
     from cpd_sweep.chain import build_chain
     from cpd_sweep.model import resolve_dt
     before = len(known_limits())
-    for index in todo:
+    for index in cost_groups(sweep.grid, sweep.solver)[0].tolist():  # one point per string
         p = merged_params(sweep.preset, sweep.grid.overrides(index), prefix="")
         try:
             resolve_dt(p, build_chain(p), sweep.solver)
@@ -269,6 +274,7 @@ def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
     out = Path(out) if out else Path("results") / f"{sweep.name}.nc"
     jpath = journal_path(out)
     header = store.header_for(sweep)
+    check_sweep(sweep, out, compute)  # before the journal exists: a refused start leaves nothing
     if jpath.exists() and not (resume or fresh):
         raise ValueError(f"{jpath} holds an interrupted run of this sweep: continue it with "
                          "--resume, or discard it with --fresh")

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from cpd_sweep.config import list_presets, make_solver, merged_params
+from cpd_sweep.config import check_preset, make_solver, merged_params, parse_toml, read_text
 from cpd_sweep.grading import SeverityTable, load_table
 from cpd_sweep.grid import Axis, Grid, field_of, same_parameter, validate_points
 from cpd_sweep.metrics import SUMMARY_NAMES
@@ -31,6 +30,10 @@ OUTPUT_KEYS = ("summary", "traces", "stride", "reference")
 COMPUTE_KEYS = ("scheduler", "workers", "chunk_size")
 SCHEDULERS = ("distributed", "synchronous", "threads", "processes")
 RANGE_KEYS = ("start", "stop", "num")
+# Grids above this many points are refused (``--max-points`` / ``max_points=`` raise it): a
+# point costs the driver about 1 kB of journal and result arrays besides its traces, and every
+# point is listed once when the run starts.
+MAX_POINTS = 10 ** 6
 AXIS_KEYS = ("values", "labels", "tie") + RANGE_KEYS
 TRACEABLE = TRACE_NAMES[1:]  # row 0 is time, always the coordinate
 # Names a label axis may not take: they are variables of the results file.
@@ -89,8 +92,16 @@ def is_address(s: str) -> bool:
     return "://" in s or re.fullmatch(r"[\w.\-]+:\d+", s) is not None
 
 
-def _values(spec, where: str) -> list:
-    """An axis's values: a list, or a ``{start, stop, num}`` table (inclusive linspace)."""
+def check_scheduler(value, key: str = "compute.scheduler") -> None:
+    """Raise ValueError naming ``key`` unless ``value`` is a known scheduler or an address."""
+    if not isinstance(value, str) or not (value in SCHEDULERS or is_address(value)):
+        raise ValueError(f"{key} = {value!r}: must be one of {', '.join(SCHEDULERS)} or a "
+                         "scheduler address tcp://host:port")
+
+
+def _values(spec, where: str, max_points: int = MAX_POINTS) -> list:
+    """An axis's values: a list, or a ``{start, stop, num}`` table (inclusive linspace) of at
+    most ``max_points`` values (checked before anything is allocated)."""
     if isinstance(spec, dict):
         check_keys(spec, RANGE_KEYS, where + ".")
         missing = [k for k in RANGE_KEYS if k not in spec]
@@ -100,9 +111,13 @@ def _values(spec, where: str) -> list:
         num = spec["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise ValueError(f"{where}.num = {num!r}: must be a whole number >= 1")
+        if num > max_points:
+            raise ValueError(f"{where}.num = {num!r}: more values than the grid may have points "
+                             f"({max_points}, --max-points; max_points= in Python)")
         for k in ("start", "stop"):
-            if isinstance(spec[k], bool) or not isinstance(spec[k], (int, float)):
-                raise ValueError(f"{where}.{k} = {spec[k]!r}: must be a number")
+            if isinstance(spec[k], bool) or not isinstance(spec[k], (int, float)) \
+                    or not np.isfinite(spec[k]):
+                raise ValueError(f"{where}.{k} = {spec[k]!r}: must be a finite number")
         return [float(v) for v in np.linspace(spec["start"], spec["stop"], num)]
     if not isinstance(spec, list):
         raise ValueError(f"{where}: must be a list of values or a {{start, stop, num}} table")
@@ -116,7 +131,7 @@ def _checked(name: str, values: list, where: str) -> list:
     return [check_value(f"{where}[{i}]", f, v) for i, v in enumerate(values)]
 
 
-def _parse_axis(name: str, spec, where: str) -> Axis:
+def _parse_axis(name: str, spec, where: str, max_points: int) -> Axis:
     shorthand = not isinstance(spec, dict)  # `name = [...]`: errors name `axes.<name>`
     if shorthand:
         spec = {"values": spec}
@@ -132,7 +147,7 @@ def _parse_axis(name: str, spec, where: str) -> Axis:
             if k in spec:
                 raise ValueError(f"{where}.{k}: a label axis takes labels and zipped "
                                  "parameters only")
-        coord = _values(spec["labels"], where + ".labels")
+        coord = _values(spec["labels"], where + ".labels", max_points)
         if not all(isinstance(v, str) and v for v in coord):
             raise ValueError(f"{where}.labels: must be non-empty strings")
     else:
@@ -145,9 +160,9 @@ def _parse_axis(name: str, spec, where: str) -> Axis:
         if "values" in spec and ranged:
             raise ValueError(f"{where}: give values or {{start, stop, num}}, not both")
         if "values" in spec:
-            raw = _values(spec["values"], where if shorthand else where + ".values")
+            raw = _values(spec["values"], where if shorthand else where + ".values", max_points)
         elif ranged:
-            raw = _values({k: spec[k] for k in RANGE_KEYS if k in spec}, where)
+            raw = _values({k: spec[k] for k in RANGE_KEYS if k in spec}, where, max_points)
         else:
             raise ValueError(f"{where}: needs values = [...], {{start, stop, num}} or labels")
         coord = _checked(name, raw, where)
@@ -158,7 +173,7 @@ def _parse_axis(name: str, spec, where: str) -> Axis:
         if field_of(key) is None or key in ("sections", "lumped"):
             raise ValueError(f"{where}.{key}: unknown key{suggest(key, list(FIELDS))}; an axis "
                              f"takes {', '.join(AXIS_KEYS)} and zipped parameter lists")
-        zipped = _checked(key, _values(val, f"{where}.{key}"), f"{where}.{key}")
+        zipped = _checked(key, _values(val, f"{where}.{key}", max_points), f"{where}.{key}")
         if len(zipped) != len(coord):
             raise ValueError(f"{where}.{key}: has {len(zipped)} values, the axis has "
                              f"{len(coord)}; zipped lists go along the axis one to one")
@@ -193,13 +208,13 @@ def _parse_axis(name: str, spec, where: str) -> Axis:
                 "label" if labelled else "parameter")
 
 
-def _parse_axes(table, base: dict) -> tuple:
+def _parse_axes(table, base: dict, max_points: int = MAX_POINTS) -> tuple:
     if not isinstance(table, dict) or not table:
         raise ValueError("axes: needs at least one axis (a case file runs a single point)")
     owner = {same_parameter(k): f"params.{k}" for k in base}
     axes = []
     for name, spec in table.items():
-        axis = _parse_axis(name, spec, f"axes.{name}")
+        axis = _parse_axis(name, spec, f"axes.{name}", max_points)
         for key in axis.sets:
             where = f"axes.{name}" + ("" if key == name else f".{key}")
             if same_parameter(key) in owner:
@@ -207,6 +222,13 @@ def _parse_axes(table, base: dict) -> tuple:
                                  "; set each parameter in one place")
             owner[same_parameter(key)] = where
         axes.append(axis)
+        size = int(np.prod([len(a) for a in axes], dtype=object))
+        if size > max_points:  # before the next axis is even read
+            shape = " x ".join(f"{a.name} {len(a)}" for a in axes)
+            more = " x ..." if len(axes) < len(table) else ""
+            raise ValueError(f"axes: the grid has {size} points ({shape}{more}), more than the "
+                             f"limit of {max_points} (--max-points N on the command line, "
+                             "max_points=N in Python)")
     return tuple(axes)
 
 
@@ -249,10 +271,7 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
 def _parse_compute(table) -> Compute:
     check_keys(table, COMPUTE_KEYS, "compute.")
     c = Compute(**table)
-    if not isinstance(c.scheduler, str) or not (c.scheduler in SCHEDULERS
-                                                or is_address(c.scheduler)):
-        raise ValueError(f"compute.scheduler = {c.scheduler!r}: must be one of "
-                         f"{', '.join(SCHEDULERS)} or a scheduler address tcp://host:port")
+    check_scheduler(c.scheduler)
     if isinstance(c.workers, bool) or not isinstance(c.workers, int) or c.workers < 1:
         raise ValueError(f"compute.workers = {c.workers!r}: must be a whole number >= 1")
     cs = c.chunk_size
@@ -269,14 +288,15 @@ def _parse_severity(table) -> SeverityTable:
                        "description": str(table.get("description", "from the sweep file"))})
 
 
-def parse_sweep(text: str, path: str = "") -> Sweep:
-    """Parse and validate a sweep file's text (``path`` only labels the result)."""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"not valid TOML: {exc}") from None
-    if "case" in doc:
+def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Sweep:
+    """Parse and validate a sweep file's text (``path`` only labels the result); a grid of
+    more than ``max_points`` points is refused before its points are listed."""
+    doc = parse_toml(text)
+    if "case" in doc and "sweep" in doc:
         raise ValueError("case: a file is either a case ([case]) or a sweep ([sweep]), not both")
+    if "case" in doc:
+        raise ValueError("case: this is a case file (one run), not a sweep file ([sweep] and "
+                         "[axes]); run it with `python -m cpd_sweep run FILE`")
     check_keys(doc, TABLES, "")
     head = doc.get("sweep", {})
     check_keys(head, HEAD_KEYS, "sweep.")
@@ -285,13 +305,10 @@ def parse_sweep(text: str, path: str = "") -> Sweep:
         raise ValueError(f"sweep.name = {name!r}: letters, digits, '_', '-', '.' only "
                          "(it names the results file)")
     preset = head.get("preset")
-    if preset is not None and preset not in list_presets():
-        raise ValueError(f"sweep.preset = {preset!r}: unknown preset"
-                         f"{suggest(str(preset), list_presets())}; available: "
-                         f"{', '.join(list_presets())}")
+    check_preset(preset, "sweep.preset")
     base = doc.get("params", {})
     merged_params(preset, base)  # [params] alone, so its errors name params.<key>
-    grid = Grid(_parse_axes(doc.get("axes"), base), dict(base))
+    grid = Grid(_parse_axes(doc.get("axes"), base, max_points), dict(base))
     solver = make_solver(doc.get("solver", {}))
     output = _parse_output(doc.get("output", {}), grid)
     if output.traces and solver.dt == "auto":
@@ -304,7 +321,7 @@ def parse_sweep(text: str, path: str = "") -> Sweep:
                  severity, text, hashlib.sha256(text.encode()).hexdigest(), str(path))
 
 
-def load_sweep(path: str | Path) -> Sweep:
-    """Read and validate a sweep file."""
+def load_sweep(path: str | Path, max_points: int = MAX_POINTS) -> Sweep:
+    """Read and validate a sweep file (see :func:`parse_sweep`)."""
     path = Path(path)
-    return parse_sweep(path.read_text(), str(path))
+    return parse_sweep(read_text(path), str(path), max_points)

@@ -1,5 +1,7 @@
 """Trend words (cpd_sweep.trends) and the paper's claim table (cpd_sweep.paper) on synthetic
 results whose answer is known by construction."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -9,6 +11,7 @@ from cpd_sweep.cli import main
 from cpd_sweep.trends import shape_of, turning_index
 
 X = np.linspace(0.0, 1.0, 9)
+FIG11 = Path(__file__).resolve().parents[1] / "sweeps" / "fig11.toml"
 
 
 @pytest.mark.parametrize("y, word", [
@@ -46,7 +49,8 @@ def fig11_like(s1_of):
                      "status": (dims, np.zeros(s1.shape, np.int8)),
                      "axial_band": (dims, np.full(s1.shape, "safe", object)),
                      "torsional_band": (dims, np.full(s1.shape, "safe", object))},
-                    coords={dims[0]: fa, dims[1]: ft}, attrs={"sweep_name": "fig11"})
+                    coords={dims[0]: fa, dims[1]: ft},
+                    attrs={"sweep_name": "fig11", "sweep_toml": FIG11.read_text()})
     return ds
 
 

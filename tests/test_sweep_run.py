@@ -160,7 +160,7 @@ def test_cli_keeps_case_files_and_rejects_sweep_options_for_them(tmp_path, capsy
     assert cli.main([str(case), "--dry-run"]) == 2
     assert "--dry-run apply to sweep files" in capsys.readouterr().err
     assert cli.main(["sweep", str(case)]) == 2
-    assert "either a case" in capsys.readouterr().err
+    assert "this is a case file" in capsys.readouterr().err  # not "not both": it has one
 
 
 def test_a_severity_table_in_the_sweep_file_grades_the_points(reference, tmp_path):
