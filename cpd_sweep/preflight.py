@@ -25,7 +25,7 @@ from cpd_sweep.grid import cost_groups
 from cpd_sweep.model import check_output, check_solver, resolve_dt
 from cpd_sweep.physics.layout import N_TRACES
 from cpd_sweep.store import header_for
-from cpd_sweep.sweepfile import is_address
+from cpd_sweep.sweepfile import check_scheduler, is_address
 
 # The stability limit solves, per channel, the eigenvalues of a dense (2n x 2n) float64
 # matrix: the matrix, LAPACK's copy and workspace, and the stiffness and damping matrices
@@ -155,6 +155,7 @@ def check_sweep(sweep, out: str | Path, compute) -> None:
     """Check a sweep before it starts (before its journal exists): the output path, and that
     :func:`sweep_memory` fits in the memory available. ``compute`` is the
     ``sweepfile.Compute`` the sweep runs with (scheduler, workers, chunk size)."""
+    check_scheduler(compute.scheduler, "scheduler")  # a Python argument; the CLI checked its own
     check_output_path(out)
     driver, workers = sweep_memory(sweep, compute)
     check_memory(driver + workers, f"solver.t_end = {sweep.solver.t_end!r} s",
