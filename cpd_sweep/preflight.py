@@ -31,7 +31,9 @@ from cpd_sweep.sweepfile import check_scheduler, is_address
 # matrix: the matrix, LAPACK's copy and workspace, and the stiffness and damping matrices
 # they are built from come to about 32 (2n)^2 bytes at the peak (rounded up).
 EIGEN_BYTES_PER_NODE2 = 128
-POINT_BYTES = 2048  # driver bytes per grid point besides its traces: record, summaries, vars
+# Driver bytes per grid point besides its traces: its task input, journal record and result
+# variables (measured with tracemalloc on 10^5 points without traces: 1.5 kB at the peak).
+POINT_BYTES = 2048
 
 
 class PathError(ValueError):
