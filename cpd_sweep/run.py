@@ -15,6 +15,7 @@ from cpd_sweep.io import refuse_input_as_output, write_netcdf
 from cpd_sweep.lock import output_lock
 from cpd_sweep.model import Output, Solver, run_point
 from cpd_sweep.params import Params, make_params
+from cpd_sweep.preflight import check_case, check_run
 from cpd_sweep.state import State, read_state
 
 
@@ -48,6 +49,7 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
         params = make_params(params)
     solver = solver or Solver()
     output = output or Output()
+    check_run(params, solver, output)  # ValueError now, not a MemoryError after the run
     start = None
     if initial is not None:
         start = read_state(initial, initial_point)
@@ -69,11 +71,13 @@ def run_case(case: Case | str | Path, out_path: str | Path,
     """Run a case file (or a parsed :class:`Case`, read from ``source``) and write its NetCDF
     file atomically, holding the output's lock (:mod:`cpd_sweep.lock`) for the run.
 
-    Refused (:class:`cpd_sweep.io.OutputError`) before anything runs if ``out_path`` is the
-    case file itself, or another run is writing it."""
+    Bad settings or an unusable ``out_path`` raise ValueError before anything runs;
+    :class:`cpd_sweep.io.OutputError` if ``out_path`` is the case file itself, or another run
+    is writing it."""
     if not isinstance(case, Case):
         source = source or case
         case = load_case(case)
+    check_case(case, out_path)
     refuse_input_as_output(out_path, source)
     with output_lock(out_path):
         ds = simulate(case.params, case.solver, case.output, initial=case.initial,

@@ -84,9 +84,9 @@ def test_sections_and_lumped_are_checked():
 
 
 def test_a_section_or_lumped_block_that_is_no_table_is_named():
-    with pytest.raises(ValueError, match=r"^params.sections\[0\]: must be a table$"):
+    with pytest.raises(ValueError, match=r"^params.sections\[0\] = 100.0: must be a table"):
         make_params({"sections": [100.0]})
-    with pytest.raises(ValueError, match=r"^params.lumped: must be a table$"):
+    with pytest.raises(ValueError, match=r"^params.lumped = \[1.0, 2.0\]: must be a table"):
         make_params({"lumped": [1.0, 2.0]})
     with pytest.raises(ValueError, match=r"params.lumped.node_mas: unknown key.*'node_mass'"):
         make_params({"lumped": {"node_mas": [1.0]}})

@@ -277,7 +277,7 @@ def test_a_kill_mid_record_is_a_torn_tail_not_a_skipped_record(tmp_path):
 def test_ctrl_c_while_the_sweep_file_is_read(tiny, monkeypatch, capsys):
     import cpd_sweep.sweepfile
 
-    def interrupted(path):
+    def interrupted(path, *args):
         raise KeyboardInterrupt
     monkeypatch.setattr(cpd_sweep.sweepfile, "load_sweep", interrupted)
     f, out = tiny
