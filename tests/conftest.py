@@ -39,3 +39,14 @@ def steady_law(p):
 def trace(result, name):
     from cpd_sweep.physics.layout import TRACE_NAMES
     return result.traces[TRACE_NAMES.index(name)]
+
+
+def tridiagonal(top, element_values):
+    """(n, n) matrix of a spring (or damper) chain: element i joins nodes i and i + 1, ``top``
+    ties node 0 to the (moving) ground."""
+    n = len(element_values) + 1
+    mat = np.zeros((n, n))
+    for i, val in enumerate(element_values):
+        mat[i:i + 2, i:i + 2] += val * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    mat[0, 0] += top
+    return mat

@@ -9,17 +9,7 @@ from scipy.linalg import expm
 from cpd_sweep.chain import build_chain, buoyancy_factor
 from cpd_sweep.model import Output, Solver, initial_state, run_point
 from cpd_sweep.params import make_params
-from conftest import trace
-
-
-def _assemble(inertia, stiffness, damping, k_top, c_top):
-    n = inertia.size
-    k, c = np.zeros((n, n)), np.zeros((n, n))
-    for mat, vals, top in ((k, stiffness, k_top), (c, damping, c_top)):
-        for i, val in enumerate(vals):
-            mat[i:i + 2, i:i + 2] += val * np.array([[1, -1], [-1, 1]])
-        mat[0, 0] += top
-    return k, c
+from conftest import trace, tridiagonal
 
 
 def exact_linear_solution(p, times):
@@ -40,7 +30,7 @@ def exact_linear_solution(p, times):
              p.torsional_impact_amplitude))):
         x, v = slice(2 * block * n, (2 * block + 1) * n), slice((2 * block + 1) * n,
                                                                  (2 * block + 2) * n)
-        k, c = _assemble(mass, stiff, damp, k_top, c_top)
+        k, c = tridiagonal(k_top, stiff), tridiagonal(c_top, damp)
         a[x, v] = np.eye(n)
         a[v, x] = -k / mass[:, None]
         a[v, v] = -c / mass[:, None]
