@@ -25,7 +25,7 @@ def model_metrics(overrides, preset="soft"):
     return dict(zip(SUMMARY_NAMES, r.summary))
 
 
-def calibration_text(wob, tob, rounds=6, extra=""):
+def calibration_text(wob, tob, rounds=6, extra="", rel_tolerance=0.005):
     wob, tob = float(wob), float(tob)
     return f"""
 [calibration]
@@ -47,11 +47,11 @@ high = 200e6
 [[target]]
 metric = "wob_mean"
 value = {wob!r}
-tolerance = {0.005 * wob!r}
+tolerance = {rel_tolerance * wob!r}
 [[target]]
 metric = "tob_mean"
 value = {tob!r}
-tolerance = {0.005 * tob!r}
+tolerance = {rel_tolerance * tob!r}
 weight = 2.0
 {extra}
 [solver]
@@ -170,15 +170,24 @@ def test_latin_hypercube_has_one_point_per_stratum():
 
 
 def test_command_line(tmp_path, capsys):
+    # exit 0 when the best candidate meets every target, 1 when it does not, 2 for a bad file
     truth = model_metrics({**FIXED, **TRUE})
     path = tmp_path / "c.toml"
-    path.write_text(calibration_text(truth["wob_mean"], truth["tob_mean"], rounds=2))
+    path.write_text(calibration_text(truth["wob_mean"], truth["tob_mean"], rounds=2,
+                                     rel_tolerance=0.5))  # +-50 %: any sensible search meets it
     code = cli.main(["calibrate", str(path), "-o", str(tmp_path / "out"), "-q"])
     printed = capsys.readouterr().out
     assert "within tolerance" in printed and "wob_mean" in printed
     assert (tmp_path / "out" / "recover_calibration.nc").exists()
     assert (tmp_path / "out" / "recover.toml").exists()
-    assert code in (0, 1)
+    assert code == 0, printed
+    # 1000 times the true WOB: no wear flat in the box carries it
+    path.write_text(calibration_text(1e3 * truth["wob_mean"], truth["tob_mean"], rounds=1))
+    code = cli.main(["calibrate", str(path), "-o", str(tmp_path / "out"), "-q"])
+    printed = capsys.readouterr().out
+    assert code == 1, printed
+    assert any(line.startswith("wob_mean") and line.rstrip().endswith("no")
+               for line in printed.splitlines()), printed
     path.write_text(calibration_text(1e4, 500.0).replace('"tob_mean"', '"nope"'))
     assert cli.main(["calibrate", str(path), "-o", str(tmp_path / "out")]) == 2
     assert "target[1].metric" in capsys.readouterr().err

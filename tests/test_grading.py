@@ -72,14 +72,34 @@ def test_invalid_values_and_levels_raise():
         band(table, 8)
 
 
-@pytest.mark.parametrize("value, expected", [(0.079, "safe"), (1.90, "moderate")])
-def test_paper_axial_classifications(value, expected):
-    assert band(load_table(), level(load_table(), "Sa", value)) == expected
+def table3_level(index, value):
+    """Level of ``value`` read off parameters.md Table 3 (TABLE3 above, not the shipped file):
+    the highest level whose lower bound the value reaches; S2's level 0 is exactly 0."""
+    if index == "S2" and value == 0.0:
+        return 0
+    return max(k for k, lower in enumerate(TABLE3[index]) if value >= lower)
 
 
-@pytest.mark.parametrize("value, expected", [(0.008, "safe"), (1.52, "severe")])
-def test_paper_torsional_classifications(value, expected):
-    assert band(load_table(), level(load_table(), "S1", value)) == expected
+# The classifications the paper states (Sec. 4.1.1-4.1.2), with the level each value has in
+# the published reconstruction (parameters.md Table 3, read by hand): the table must give the
+# paper's band, and the code the table's level.
+PAPER_CLASSES = [
+    ("Sa", 0.079, 0, "safe"),        # soft-rock CPD
+    ("S1", 0.008, 0, "safe"),        # soft-rock CPD
+    ("Sa", 1.90, 3, "moderate"),     # hard rock, no impact: 1.5 <= Sa < 2.0
+    ("S1", 1.52, 7, "severe"),       # hard rock, no impact: S1 > 1.5
+    ("S1", (126.11 - 113.81) / 240.0, 0, "safe"),  # hard-rock CPD rpm band: "class 0"
+    ("S2", 0.0, 0, "safe"),          # hard-rock CPD: no backward rotation
+]
+
+
+@pytest.mark.parametrize("index, value, table_level, paper_band", PAPER_CLASSES)
+def test_paper_classifications_against_the_published_thresholds(index, value, table_level,
+                                                                paper_band):
+    assert table3_level(index, value) == table_level
+    assert BANDS3[table_level] == paper_band
+    assert level(load_table(), index, value) == table_level
+    assert band(load_table(), table_level) == paper_band
 
 
 def test_hard_rock_cpd_is_class_zero():

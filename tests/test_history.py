@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from cpd_sweep.numerics.history import (M_OUT_OF_RANGE, hermite_root, history_init,
-                                        history_lookup, history_record, ring_size)
+from cpd_sweep.numerics.history import (H_DU, H_U, M_OUT_OF_RANGE, hermite, hermite_root,
+                                        history_init, history_lookup, history_lookup_deepest,
+                                        history_record, ring_size)
 
 SECTOR = 2 * math.pi / 5
 
@@ -30,6 +31,23 @@ def drive(theta, u, t_grid, ring_sectors=2.0, dphi=None):
 def test_hermite_root_solves_a_cubic_segment():
     s = hermite_root(0.0, 1.0, 1.0, 1.0, 1.0, 0.3)  # straight line x = s
     assert s == pytest.approx(0.3, abs=1e-15)
+
+
+@pytest.mark.parametrize("target", [0.09, 0.05, 0.1])
+def test_hermite_root_of_a_non_monotone_cubic(target):
+    # x(t) = c(t/h) with c(s) = s^3 - 1.5 s^2 + 0.6 s on a step h = 2 ms: it rises to 0.072 at
+    # s = 0.276, falls to 0.028 at s = 0.724 and rises to 0.1 (a bit rocking inside one step).
+    # The Hermite data (end values and time derivatives) reproduce the cubic exactly.
+    h = 2e-3
+    cubic = np.poly1d([1.0, -1.5, 0.6, 0.0])
+    x1, dx0, dx1 = cubic(1.0), cubic.deriv()(0.0) / h, cubic.deriv()(1.0) / h
+    s = hermite_root(0.0, dx0, x1, dx1, h, target)
+    roots = [r.real for r in (cubic - target).roots
+             if abs(r.imag) < 1e-9 and -1e-12 <= r.real <= 1 + 1e-12]
+    assert min(abs(s - r) for r in roots) < 1e-13, (s, roots)
+    if target > 0.0723:  # above the local maximum: one root only, on the last rise
+        assert len(roots) == 1
+    assert hermite(0.0, dx0, x1, dx1, h, s)[0] == pytest.approx(target, abs=1e-15)
 
 
 def _time_at_angle(theta, target, lo, hi):
@@ -133,3 +151,54 @@ def test_deepest_cut_reads_through_a_bounce_of_the_previous_blade():
     assert u3 == pytest.approx(v * (t_now - 2 * tau), rel=1e-7)  # the pass before: deepest
     assert t3 == pytest.approx(t_now - 2 * tau, rel=1e-9)
     assert meta[M_OUT_OF_RANGE] == 0
+
+
+def test_deepest_cut_finds_the_oldest_pass_searched():
+    # steady drilling, except that the bit was lifted while each of the last two blades passed
+    # the query angle: with three passes searched, the third (the oldest) is the hole bottom
+    w, v = 12.0, 2e-3
+    tau = SECTOR / w
+    t_now = 0.6
+    bumps = (t_now - tau, t_now - 2 * tau)
+    lift = lambda s: sum(5 * tau * v * math.exp(-((s - b) / 0.01) ** 2) for b in bumps)
+    dlift = lambda s: sum(-2 * (s - b) / 0.01 ** 2 * 5 * tau * v * math.exp(-((s - b) / 0.01) ** 2)
+                          for b in bumps)
+    t = np.arange(0, t_now + 1e-9, 1e-4)
+    hist, meta = drive(lambda s: (w * s, w), lambda s: (v * s - lift(s), v - dlift(s)), t,
+                       ring_sectors=5.0)
+    u2, _ = history_lookup_deepest(hist, meta, w * t_now, SECTOR, 2)
+    u3, t3 = history_lookup_deepest(hist, meta, w * t_now, SECTOR, 3)
+    assert u2 < v * (t_now - 3 * tau)  # both lifted passes lie above the third one
+    assert u3 == pytest.approx(v * (t_now - 3 * tau), rel=1e-7)
+    assert t3 == pytest.approx(t_now - 3 * tau, rel=1e-9)
+    assert meta[M_OUT_OF_RANGE] == 0
+
+
+def limiter_cell(slope_over_rise):
+    """A history of U(phi) = phi (T likewise) whose grid point 10 carries the slope
+    ``slope_over_rise`` times the cell's rise per dphi (as after a pass at nearly zero speed)."""
+    dphi, m = 0.01, 64
+    hist, meta = np.zeros((4, m)), np.zeros(4)
+    history_init(hist, meta, dphi, 40 * dphi, 0.0, 0.0, 1.0, 0.0, 1.0)
+    hist[H_DU, 10] = slope_over_rise  # rise per cell is dphi: slope * dphi = ratio * rise
+    return hist, meta, dphi
+
+
+@pytest.mark.parametrize("ratio", [3.5, 50.0, -4.0])
+def test_a_wild_stored_slope_makes_the_lookup_linear(ratio):
+    hist, meta, dphi = limiter_cell(ratio)
+    s = 0.3
+    u, _ = history_lookup(hist, meta, (10 + s) * dphi)
+    assert u == pytest.approx((10 + s) * dphi, rel=1e-15)  # linear between the grid values
+    hermite_value, _ = hermite(10 * dphi, ratio, 11 * dphi, 1.0, dphi, s)
+    assert abs(hermite_value - (10 + s) * dphi) > 0.05 * dphi  # the limiter decided
+
+
+@pytest.mark.parametrize("ratio", [2.9, -2.9])
+def test_a_moderate_stored_slope_keeps_the_hermite_value(ratio):
+    hist, meta, dphi = limiter_cell(ratio)
+    s = 0.3
+    u, _ = history_lookup(hist, meta, (10 + s) * dphi)
+    hermite_value, _ = hermite(10 * dphi, ratio, 11 * dphi, 1.0, dphi, s)
+    assert u == pytest.approx(hermite_value, rel=1e-15)
+    assert abs(u - (10 + s) * dphi) > 0.05 * dphi

@@ -70,6 +70,17 @@ def test_share_of_negative_speed_gives_s2(summarize):
     assert r["stick_fraction"] == pytest.approx(0.1, rel=1e-14)  # |-0.5| is not below 0.1
 
 
+def test_samples_exactly_at_the_stick_threshold_are_not_stuck(summarize):
+    # docs/metrics.md: stuck means |omega| < stick_threshold, strictly
+    th = 0.1
+    below = np.nextafter(th, 0.0)
+    w = np.tile([th, -th, below, -below, 0.0, 2 * OMEGA0, 2 * OMEGA0, 2 * OMEGA0], 500)
+    t, s = signals(w.size, 1e-3, w=w)
+    r = run(summarize, t, s, stick_threshold=th)
+    assert r["stick_fraction"] == 3 / 8        # below, -below and 0; not +-th
+    assert r["S2"] == pytest.approx(100 * 2 / 8, rel=1e-14)  # -th and -below turn backwards
+
+
 def square_stick_slip(n_periods=5, period_samples=8000, stick_samples=3000, dt=1e-3):
     """Stick at 0.02 rad/s for 3 s, slip at 2 Omega0 for 5 s: period 8 s."""
     i = np.arange(n_periods * period_samples)
