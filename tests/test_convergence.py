@@ -1,5 +1,7 @@
 """RK4 convergence order of the whole kernel: on the smooth linear problem against the matrix
-exponential, and on a smooth delay problem (bit always cutting, no switch) by self-convergence."""
+exponential, on a smooth delay problem (bit always cutting, no switch) by self-convergence, and
+in stick-slip, where RK4 steps across the switches (tests/convergence_stickslip.py has the
+tables of docs/model.md)."""
 import math
 
 import numpy as np
@@ -91,3 +93,23 @@ def test_rk4_order_on_the_smooth_delay_problem():
               for dt in dts]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(orders >= 3.5), (errors, orders)
+
+
+def test_stick_slip_summaries_converge_as_dt_halves():
+    # `paper` from rest, 0-10 s: the start-up rocks the bit backwards, it sticks, slips and
+    # bounces, so every switch of the law fires. RK4 stepping across a switch makes the error
+    # first order (docs/model.md): S1 must shrink at every halving at about that rate; the
+    # fractions (counts of samples on one side of a switch) show no clean order, so they are
+    # held to their error at the default dt.
+    from convergence_stickslip import CASES, METRICS, window_metrics
+    dts = (2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5)
+    values = window_metrics(CASES["rest_early"], dts)
+    ref = dict(zip(METRICS, values[-1]))
+    assert ref["stick_fraction"] > 0.05 and ref["S2"] > 1.0 and ref["bounce_fraction"] > 0.01
+    s1_errors = np.abs(values[:-1, METRICS.index("S1")] - ref["S1"])
+    assert np.all(s1_errors[1:] < s1_errors[:-1]), s1_errors
+    order = np.log2(s1_errors[0] / s1_errors[-1]) / (len(s1_errors) - 1)
+    assert order > 0.8, (s1_errors, order)
+    at_default = dict(zip(METRICS, values[dts.index(1e-4)]))
+    for name in METRICS:
+        assert at_default[name] == pytest.approx(ref[name], rel=5e-3), name

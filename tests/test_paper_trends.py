@@ -3,7 +3,11 @@
 
 Two checks per study: the claims listed below come out `reproduced` on the fresh small grid
 (cpd_sweep.paper evaluates them, as for the full figures), and every summary agrees with the
-golden file to 1 %. After an intended change of the physics regenerate the golden files with
+golden file within its own tolerance (GOLDEN_TOLERANCE). The golden comparison is a regression
+guard: the golden files are this code's own earlier output, so it catches a change of the
+results, not an error the code always had (the physics is checked against independent results
+in test_kernel_physics, test_damping, test_convergence). After an intended change of the physics
+regenerate the golden files with
 
     python tests/golden/small_studies.py
 
@@ -31,6 +35,17 @@ REPRODUCED = {
 }
 
 
+#: per summary (relative tolerance, absolute tolerance in its units): relative, so that a
+#: small-valued variable is not hidden under an absolute floor (1e-4 was 4.5 % of the ROP). The
+#: means move little across the studies (ROP 2.6 %, WOB and TOB means 20-30 %) and the paper's
+#: ROP claim is 4.6 %: 0.2 %. The indices and speed extremes: 1 %. S2 is 0 in every study
+#: (no backward rotation): 0.01 percentage points. status: exact.
+GOLDEN_TOLERANCE = {"Sa": (0.01, 0.0), "S1": (0.01, 0.0), "S2": (0.01, 0.01),
+                    "bit_speed_max_rpm": (0.01, 0.0), "bit_speed_min_rpm": (0.01, 0.0),
+                    "rop": (0.002, 0.0), "wob_mean": (0.002, 0.0), "tob_mean": (0.002, 0.0),
+                    "status": (0.0, 0.0)}
+
+
 @pytest.fixture(scope="module")
 def small_results(tmp_path_factory):
     out = tmp_path_factory.mktemp("small")
@@ -51,9 +66,11 @@ def test_reproduced_trends_hold(study, small_results):
 def test_summaries_match_golden(study, small_results):
     with xr.open_dataset(GOLDEN / f"{study}_small.nc") as golden:
         new = small_results[study]
+        assert set(GOLDEN_TOLERANCE) == set(COMPARED)
         for var in COMPARED:
+            rtol, atol = GOLDEN_TOLERANCE[var]
             np.testing.assert_allclose(new[var].values.astype(float),
-                                       golden[var].values.astype(float), rtol=0.01, atol=1e-4,
+                                       golden[var].values.astype(float), rtol=rtol, atol=atol,
                                        err_msg=f"{study}: {var}")
 
 
