@@ -3,6 +3,8 @@ observed order and the error at the default dt (docs/model.md, "Convergence in s
 
     python tests/convergence_stickslip.py                 # every case (about 10 min, 1 core)
     python tests/convergence_stickslip.py rest_early      # one case
+    python tests/convergence_stickslip.py --divergence    # when dt and dt/2 part (from rest)
+    python tests/convergence_stickslip.py --windows       # paper_stickslip, 30 s windows
 
 Not a test module (no ``test_`` prefix); tests/test_convergence.py asserts the cheap case.
 For each case and metric: the value at each dt, the difference to the next halving, the
@@ -19,6 +21,7 @@ import numpy as np
 from cpd_sweep.config import merged_params
 from cpd_sweep.metrics import SUMMARY_NAMES
 from cpd_sweep.model import Output, Solver, run_point
+from cpd_sweep.physics.layout import TRACE_NAMES
 
 METRICS = ("S1", "stick_fraction", "S2", "bounce_fraction", "stick_slip_frequency")
 DEFAULT_DT = 1e-4  # s, the shipped case and sweep files
@@ -83,7 +86,49 @@ def table(name: str, case: Case, values: np.ndarray) -> str:
     return "\n".join(lines) + "\n"
 
 
+def bit_speed(case: Case, dt: float, t_end: float, spacing: float = 2e-3):
+    """(time [s], bit rotary speed [rad/s]) every ``spacing`` s."""
+    r = run_point(merged_params(case.preset, case.overrides), Solver(dt=dt, t_end=t_end),
+                  Output(stride=round(spacing / dt)))
+    return r.traces[0], r.traces[TRACE_NAMES.index("bit_rotary_speed")]
+
+
+def divergence(case: Case, dts=(2e-4, 1e-4, 5e-5, 2.5e-5), horizons=(5, 10, 15, 20, 30, 40)):
+    """Max |omega_dt - omega_dt/2| [rad/s] over t <= each horizon: the trajectories converge
+    until sensitive dependence takes over."""
+    runs = [bit_speed(case, dt, max(horizons)) for dt in dts]
+    t = runs[0][0]
+    print(f"max |bit speed(dt) - bit speed(dt/2)| [rad/s], {case.note}")
+    print("t <= [s] | " + " | ".join(f"{a:.3g} vs {b:.3g}" for a, b in zip(dts, dts[1:])))
+    for h in horizons:
+        keep = t <= h
+        d = [np.max(np.abs(a[1][keep] - b[1][keep])) for a, b in zip(runs, runs[1:])]
+        print(f"{h} | " + " | ".join(f"{x:.3g}" for x in d))
+
+
+def windows(case: Case, dts=(1e-4, 5e-5), width=30.0):
+    """S1 and the spectral peak [Hz] of the bit speed in successive windows at each dt."""
+    runs = [bit_speed(case, dt, case.t_end) for dt in dts]
+    p = merged_params(case.preset, case.overrides)
+    print(f"per {width:g} s window: S1 and spectral peak [Hz] at dt = "
+          + ", ".join(f"{dt:g}" for dt in dts))
+    t = runs[0][0]
+    for start in np.arange(0.0, case.t_end, width):
+        keep = (t >= start) & (t < start + width)
+        cells = []
+        for _, w in runs:
+            w = w[keep]
+            peak = np.argmax(np.abs(np.fft.rfft(w - w.mean())))
+            freq = np.fft.rfftfreq(w.size, t[1] - t[0])[peak]
+            cells.append(f"{(w.max() - w.min()) / (2 * p.rotary_speed):.3f} {freq:.3f}")
+        print(f"{start:g} | " + " | ".join(cells))
+
+
 def main(names) -> None:
+    if names[:1] == ["--divergence"]:
+        return divergence(CASES["rest"])
+    if names[:1] == ["--windows"]:
+        return windows(CASES["stickslip"])
     for name in names or CASES:
         case = CASES[name]
         print(table(name, case, window_metrics(case)), flush=True)

@@ -127,7 +127,8 @@ def test_kernel_chain_is_eq3_built_from_the_geometry(sections):
 def proportional(p):
     """``p`` with each top damper set to gamma k0 (gamma = alpha rho L_e^2 / E + beta; torsion
     G): then C = gamma K exactly (module docstring). Returns (params, gamma per channel)."""
-    le = p.element_length  # the default string's sections are whole multiples of it
+    le = p.element_length
+    assert p.pipe_length % le == 0 and p.collar_length % le == 0  # equal elements
     g_mod = p.youngs_modulus / (2.0 * (1.0 + p.poisson_ratio))
     gamma = {"axial": p.rayleigh_alpha * p.steel_density * le ** 2 / p.youngs_modulus
              + p.rayleigh_beta,

@@ -55,8 +55,8 @@ class Mutant:
 
 MUTANTS = (
     Mutant("bit-rock torque sign (friction torque subtracted)", "cpd_sweep/physics/bit_rock.py",
-           "t = 0.5 * eps * a * a * cutting + 0.5 * mu", "t = 0.5 * eps * a * a * cutting - 0.5 * mu",
-           PHYSICS),
+           "t = 0.5 * eps * a * a * cutting + 0.5 * mu",
+           "t = 0.5 * eps * a * a * cutting - 0.5 * mu", PHYSICS),
     Mutant("blade count N dropped from the law (N d -> d)", "cpd_sweep/physics/bit_rock.py",
            "nd = n_blades * d", "nd = d", PHYSICS),
     Mutant("RK4 weights (2 k1 + k2 + 2 k3 + k4)", "cpd_sweep/numerics/rk4.py",
