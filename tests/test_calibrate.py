@@ -183,7 +183,8 @@ def test_command_line(tmp_path, capsys):
     assert code == 0, printed
     # 1000 times the true WOB: no wear flat in the box carries it
     path.write_text(calibration_text(1e3 * truth["wob_mean"], truth["tob_mean"], rounds=1))
-    code = cli.main(["calibrate", str(path), "-o", str(tmp_path / "out"), "-q"])
+    code = cli.main(["calibrate", str(path), "-o", str(tmp_path / "out"), "-q",
+                     "--scheduler", "synchronous"])  # one cluster start-up per test is enough
     printed = capsys.readouterr().out
     assert code == 1, printed
     assert any(line.startswith("wob_mean") and line.rstrip().endswith("no")
