@@ -37,7 +37,7 @@ def test_a_flipped_byte_is_not_returned_as_a_valid_point(tmp_path, where):
     data = bytearray(path.read_bytes())
     data[offset] ^= 0x10
     path.write_bytes(bytes(data))
-    _, _, points, _ = read_journal(path)
+    points = read_journal(path).points
     assert 0 in points and same(points[0], written[0])  # the record before is intact
     assert 1 not in points, f"damaged record returned as valid ({where})"
     for index, got in points.items():
