@@ -5,7 +5,7 @@
     python -m cpd_sweep sweep FILE.toml [options]   # a [sweep] file only
     python -m cpd_sweep plot RESULTS.nc [-o PNG|DIR]   # a figure of a result file
     python -m cpd_sweep calibrate FILE.toml [-o DIR] [--scheduler S]   # fit free parameters
-    python -m cpd_sweep compare [RESULTS_DIR] [-o FILE.md]   # our results vs the paper's claims
+    python -m cpd_sweep compare [RESULTS_DIR] [-o FILE.md] [--robust DIR]  # vs the paper's claims
 
 A case file writes one run (``results/<file stem>.nc``); a sweep file writes one file over the
 grid (``results/<sweep name>.nc``). Exit codes: 0 every point ok, 1 some point failed or went
@@ -79,6 +79,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="folder of the figure studies' results (default: results/)")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="also write the markdown table to this file")
+    p.add_argument("--robust", type=Path, action="append", default=[], metavar="FOLDER",
+                   help="results of the same studies at another setting (dt/2, an earlier "
+                        "window); a verdict that changes there is marked not robust "
+                        "(repeatable)")
     return ap
 
 
@@ -232,10 +236,11 @@ def _calibrate(args) -> int:
 
 def _compare(args) -> int:
     from cpd_sweep import paper
-    if not args.folder.is_dir():
-        print(f"error: {args.folder}: not a folder", file=sys.stderr)
-        return 2
-    table = paper.markdown(paper.report(args.folder))
+    for folder in (args.folder, *args.robust):
+        if not folder.is_dir():
+            print(f"error: {folder}: not a folder", file=sys.stderr)
+            return 2
+    table = paper.markdown(paper.report(args.folder, others=tuple(args.robust)))
     print(table)
     if args.output:
         args.output.write_text(table + "\n")

@@ -9,13 +9,20 @@ claims of one results file, :func:`report` those of a results folder as the mark
 
     python -m cpd_sweep compare results/          # every study found in results/
 
-Verdicts: ``reproduced`` (within the claim's tolerance, or the same trend word); ``partly``
-(within three tolerances; or a trend with the same end-to-end direction, or a shape with the
-claimed first leg; or at least half of the points of a band claim); ``not``; ``not run`` when
-the results file is missing.
+Verdicts: ``reproduced`` (within the claim's tolerance and of the paper's sign, or the same
+trend word); ``partly`` (within three tolerances and of the paper's sign; or a trend with the
+same end-to-end direction, or a shape that holds the claimed legs among more; or at least half
+of the points of a band claim); ``not``; ``vacuous`` (a claim that something is removed, where
+the reference case never has it); ``not run`` when the results file is missing.
+
+Weak evidence is marked per claim (:data:`EVIDENCE`): a quantity the calibration aimed at, a
+parameter fitted for this very number, or a claim true by construction of the model. With
+results of the same studies at other settings (``dt/2``, an earlier window), :func:`report`
+marks each verdict ``robust`` or ``not robust`` with the numbers of every setting.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -23,9 +30,18 @@ from typing import Callable
 import numpy as np
 import xarray as xr
 
-from cpd_sweep.trends import legs, shape_of, turning_index
+from cpd_sweep.trends import SHAPES, legs, shape_of, turning_index, turning_indices
 
-REPRODUCED, PARTLY, NOT, NOT_RUN = "reproduced", "partly", "not", "not run"
+REPRODUCED, PARTLY, NOT, VACUOUS, NOT_RUN = "reproduced", "partly", "not", "vacuous", "not run"
+VERDICTS = (REPRODUCED, PARTLY, NOT, VACUOUS, NOT_RUN)
+#: kinds of weak evidence: why a verdict, even "reproduced", says little about the model
+TARGET, FITTED, CONSTRUCTION = "calibration target", "fitted", "by construction"
+EVIDENCE = {
+    TARGET: "the calibration aimed at this number (docs/validation.md, How the preset was found)",
+    FITTED: "a parameter was chosen for this very number",
+    CONSTRUCTION: "true for any bounded response: the top is driven at V0, so the bit "
+                  "advances V0 T over a long window",
+}
 FA, FT, F = "axial_impact_amplitude", "torsional_impact_amplitude", "impact_frequency"
 EPS, LP = "intrinsic_specific_energy", "pipe_length"
 
@@ -38,6 +54,7 @@ class Claim:
     text: str      # the claim in words
     paper: str     # the paper's value or trend
     evaluate: Callable[[xr.Dataset], tuple[str, str]]  # results -> (ours, verdict)
+    evidence: tuple[str, ...] = ()  # keys of EVIDENCE: why the evidence is weak
 
     @property
     def command(self) -> str:
@@ -73,59 +90,82 @@ def _fmt(values) -> str:
 # --- claim builders -----------------------------------------------------------------------
 
 def value(var: str, paper_value: float, tolerance: float, **where):
-    """A number: ``ds[var]`` at ``where`` against ``paper_value`` +- ``tolerance``."""
+    """A number: ``ds[var]`` at ``where`` against ``paper_value`` +- ``tolerance``; a value
+    of the other sign than a non-zero paper value is ``not`` (the partly band, 3 tolerances,
+    may span zero)."""
     def evaluate(ds):
         ours = float(point(ds, **where)[var])
         err = abs(ours - paper_value)
-        verdict = (REPRODUCED if err <= tolerance else PARTLY if err <= 3 * tolerance else NOT)
+        same_sign = paper_value == 0.0 or np.sign(ours) == np.sign(paper_value)
+        verdict = NOT if not same_sign else \
+            REPRODUCED if err <= tolerance else PARTLY if err <= 3 * tolerance else NOT
         return f"{ours:.4g}", verdict
     return evaluate
 
 
-def trend(var: str, along: str, expected: str, **where):
-    """A trend word (:func:`cpd_sweep.trends.shape_of`) of ``var`` along ``along``."""
+def trend(var: str, along: str, expected: str, turn_at: float | None = None, **where):
+    """A trend word (:func:`cpd_sweep.trends.shape_of`) of ``var`` along ``along``; with
+    ``turn_at``, one of the curve's turning points must lie at that coordinate (else the right
+    word is only ``partly``)."""
     def evaluate(ds):
         y = curve(ds, var, along, **where)
         tol = trend_tolerance(y)
         got = shape_of(y, tol)
+        ours = f"{got} {_fmt(y)}"
+        if got == expected and turn_at is not None:
+            x = np.sort(ds[along].values.astype(float))
+            at = [float(x[k]) for k in turning_indices(y, tol)]
+            ours += f", turns at {', '.join(f'{a:g}' for a in at)}"
+            return ours, REPRODUCED if np.isclose(at, turn_at).any() else PARTLY
         verdict = REPRODUCED if got == expected else PARTLY if _half_right(y, tol, expected) \
             else NOT
-        return f"{got} {_fmt(y)}", verdict
+        return ours, verdict
     return evaluate
 
 
 def _half_right(y, tol, expected) -> bool:
+    """Partly right: a monotone claim whose end-to-end direction holds; a shape claim whose
+    legs all appear, in order, among more legs (not just its first leg: any falling curve
+    has the first leg of "falls then rises")."""
     signs = legs(y, tol)
     if 0 in signs or not signs:
         return False
     if expected in ("rises", "falls"):  # overall direction right, not monotone
         return np.sign(y[-1] - y[0]) == (1 if expected == "rises" else -1) and \
             abs(y[-1] - y[0]) > tol
-    first = {"falls then rises": -1, "rises then falls": 1, "N-shaped": 1}.get(expected)
-    return first is not None and signs[0] == first
+    want = next((k for k, word in SHAPES.items() if word == expected), None)
+    if not want or len(signs) <= len(want):
+        return False
+    return any(signs[i:i + len(want)] == want for i in range(len(signs) - len(want) + 1))
 
 
-def bands(expected: dict, where: Callable[[xr.Dataset], xr.Dataset]):
+def bands(expected: dict, where: Callable[[xr.Dataset], xr.DataArray] | None = None):
     """Severity bands, e.g. ``{"axial_band": "safe", "torsional_band": "safe"}``, at every
-    point of ``where(ds)``."""
+    point where the mask ``where(ds)`` is true (every point without ``where``)."""
     def evaluate(ds):
-        sub = where(ds)
-        ok = np.ones(sub["status"].shape, bool)
+        dims = ds["status"].dims
+        selected = np.ones(ds["status"].shape, bool) if where is None else \
+            where(ds).broadcast_like(ds["status"]).transpose(*dims).values.astype(bool)
+        ok = np.ones(ds["status"].shape, bool)
         for var, band in expected.items():
+            values = ds[var].transpose(*dims).values
             if isinstance(band, int):  # a severity level
-                ok &= sub[var].values.astype(float) == band
+                ok &= values.astype(float) == band
             else:
-                ok &= np.isin(sub[var].values.astype(str), np.atleast_1d(band))
+                ok &= np.isin(values.astype(str), np.atleast_1d(band))
+        ok = ok[selected]
         n, k = ok.size, int(ok.sum())
         verdict = REPRODUCED if k == n else PARTLY if 2 * k >= n else NOT
         return f"{k} of {n} points", verdict
     return evaluate
 
 
-def check(test: Callable[[xr.Dataset], tuple[str, bool | None]]):
-    """A bespoke claim: ``test(ds) -> (ours, True | False | None=partly)``."""
+def check(test: Callable[[xr.Dataset], tuple[str, bool | str | None]]):
+    """A bespoke claim: ``test(ds) -> (ours, True | False | None=partly | a verdict)``."""
     def evaluate(ds):
         ours, ok = test(ds)
+        if isinstance(ok, str):
+            return ours, ok
         return ours, REPRODUCED if ok else PARTLY if ok is None else NOT
     return evaluate
 
@@ -170,10 +210,23 @@ def _penetration_equal(ds):
     return f"{p[0]:.4g} vs {p[1]:.4g} m ({100 * rel:+.1f} %)", abs(rel) < 0.05
 
 
+#: s: the penetration window of the ROP claim, two periods of the about 90 s beat of the
+#: hard-rock oscillation (a 30 s window gives 0.988-1.010 V0 T depending on where it falls)
+ROP_WINDOW = 180.0
+
+
 def _rop_gain(ds):
-    r = [float(point(ds, mode=m)["rop"]) for m in ("none", "cpd")]
-    gain = 100 * (r[1] / r[0] - 1.0)
-    return f"{gain:+.1f} %", True if abs(gain - 4.6) <= 1.0 else (None if gain > 0 else False)
+    """ROP gain of CPD as the paper measures it, by penetration: the bit displacement over the
+    last ROP_WINDOW seconds of the stored trace (not the mean of step-end velocities over
+    30 s, which also carries an O(dt) bias)."""
+    x = ds["bit_axial_displacement"]
+    t = x["time"]
+    t1 = float(t.max())
+    p = [float(x.sel(mode=m).interp(time=t1) - x.sel(mode=m).interp(time=t1 - ROP_WINDOW))
+         for m in ("none", "cpd")]
+    gain = 100 * (p[1] / p[0] - 1.0)
+    return f"{gain:+.2f} % (penetration over {t1 - ROP_WINDOW:g}-{t1:g} s)", \
+        True if abs(gain - 4.6) <= 1.0 else (None if abs(gain - 4.6) <= 3.0 else False)
 
 
 def _bounce(ds):
@@ -181,14 +234,29 @@ def _bounce(ds):
     return f"off bottom {100 * off:.1f} % of time", off > 0
 
 
+def _sticks(p, reverse=False) -> bool:
+    return float(p["stick_fraction"]) > 0 and (float(p["S2"]) > 0 or not reverse)
+
+
+def _stick_text(p) -> str:
+    return f"stick {100 * float(p['stick_fraction']):.1f} % of time, " \
+        f"backward {float(p['S2']):.1f} %"
+
+
 def _stick_slip(mode, want: bool, reverse=False):
     def test(ds):
         p = point(ds, mode=mode) if "mode" in ds.dims else point(ds)
-        stick, back = float(p["stick_fraction"]), float(p["S2"])
-        ours = f"stick {100 * stick:.1f} % of time, backward {back:.1f} %"
-        sticks = stick > 0 and (back > 0 or not reverse)
-        return ours, sticks == want
+        return _stick_text(p), _sticks(p, reverse) == want
     return test
+
+
+def _stick_slip_removed(ds):
+    """CPD removes stick-slip: vacuous when the case without impact never sticks."""
+    none, cpd = point(ds, mode="none"), point(ds, mode="cpd")
+    ours = f"none: {_stick_text(none)}; CPD: {_stick_text(cpd)}"
+    if not _sticks(none):
+        return ours, VACUOUS
+    return ours, not _sticks(cpd)
 
 
 def _benefit_grows(along):
@@ -205,34 +273,70 @@ def _benefit_grows(along):
 
 
 def _cpd_above_none(along, below):
+    """CPD's indices slightly above non-impact's. Sa is the trivial half (the impacts shake the
+    bit); the verdict rests on S1: above at every point (and Sa too) -> reproduced, at some ->
+    partly, at none -> not."""
     def test(ds):
-        sub = ds.where(ds[along] < below, drop=True)
-        higher = [(float(point(sub, mode="cpd", **{along: x})[v]) >
-                   float(point(sub, mode="none", **{along: x})[v]))
-                  for x in sub[along].values for v in ("Sa", "S1")]
-        return f"{sum(higher)} of {len(higher)} (Sa, S1) pairs higher with CPD", \
-            all(higher) or (None if any(higher) else False)
+        xs = [x for x in np.sort(ds[along].values) if x < below]
+        higher = {v: [float(point(ds, mode="cpd", **{along: x})[v]) >
+                      float(point(ds, mode="none", **{along: x})[v]) for x in xs]
+                  for v in ("Sa", "S1")}
+        ours = f"S1 higher with CPD at {sum(higher['S1'])} of {len(xs)}, " \
+            f"Sa at {sum(higher['Sa'])} of {len(xs)}"
+        s1 = higher["S1"]
+        return ours, (all(s1) and all(higher["Sa"])) or (None if any(s1) else False)
     return test
 
 
+#: s: the paper's recommended impact frequencies
+RECOMMENDED_HZ = (10.0, 30.0)
+
+
 def _best_frequency(ds):
-    score = ds["axial_level"].astype(float) + ds["torsional_level"].astype(float) + \
-        ds["Sa"] + ds["S1"]  # lowest grades first, then the lowest indices
-    best = float(ds[F][int(np.nanargmin(score.values))])
-    return f"lowest severity at {best:g} Hz", 10.0 <= best <= 30.0
+    """Severity grades first, then the indices; "10-30 Hz recommended" holds if every
+    frequency inside scores better than every one outside (the argmin alone lands inside 3
+    times in 5 by chance)."""
+    score = (ds["axial_level"].astype(float) + ds["torsional_level"].astype(float) +
+             ds["Sa"] + ds["S1"]).sortby(F)
+    f = score[F].values
+    inside = (f >= RECOMMENDED_HZ[0]) & (f <= RECOMMENDED_HZ[1])
+    worst_in, best_out = float(score[inside].max()), float(score[~inside].min())
+    ours = f"score (levels + Sa + S1) {_fmt(score.values)} at {_fmt(f)} Hz"
+    return ours, worst_in < best_out
+
+
+def _moderate_then_severe(ds):
+    """Non-impact, above 2000 m: torsionally moderate, then severe. Reproduced if the band
+    never drops along length and both stages appear; partly if every point is moderate or
+    severe but one stage is missing."""
+    sub = ds.sel(mode="none").sortby(LP)
+    sub = sub.isel({LP: sub[LP].values >= 2000.0})
+    rank = {"safe": 0, "moderate": 1, "severe": 2}
+    got = [rank.get(str(b), -1) for b in sub["torsional_band"].values]
+    ours = "torsional " + ", ".join(str(b) for b in sub["torsional_band"].values) + \
+        f" at {_fmt(sub[LP].values)} m"
+    if not got or min(got) < 1:
+        return ours, False
+    ordered = all(b >= a for a, b in zip(got, got[1:]))
+    return ours, True if ordered and {1, 2} <= set(got) else None
 
 
 def _impact(ds):
-    return ds.where((ds[FA] > 0) | (ds[FT] > 0), drop=True)
+    return (ds[FA] > 0) | (ds[FT] > 0)
+
+
+def _no_impact(ds):
+    return (ds[FA] == 0) & (ds[FT] == 0)
 
 
 def _mode(m, **cond):
-    def sub(ds):
-        out = ds.sel(mode=m)
+    """The points of mode ``m`` with ``lo <= key <= hi`` for each ``key=(lo, hi)``."""
+    def mask(ds):
+        out = ds["mode"] == m
         for key, (lo, hi) in cond.items():
-            out = out.where((out[key] >= lo) & (out[key] <= hi), drop=True)
+            out = out & (ds[key] >= lo) & (ds[key] <= hi)
         return out
-    return sub
+    return mask
 
 
 SOFT_NONE, SOFT_CPD = {"mode": "none"}, {"mode": "cpd"}
@@ -243,60 +347,61 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("3", "fig05", "stick-slip peak bit speed", "249 rpm",
           value("bit_speed_max_rpm", 249.0, 25.0)),
     Claim("3", "fig05", "stick-slip frequency", "about 0.13 Hz",
-          value("stick_slip_frequency", 0.13, 0.02)),
+          value("stick_slip_frequency", 0.13, 0.02), (FITTED,)),
     Claim("3", "fig05", "the bit sticks (speed drops to 0)", "stick phases",
           check(_stick_slip(None, True))),
     # Sec. 4.1.1: soft rock
     Claim("4.1.1", "fig07_08", "non-impact: steady, bit speed = top speed", "S1 = 0",
-          value("S1", 0.0, 0.01, **SOFT_NONE)),
+          value("S1", 0.0, 0.01, **SOFT_NONE), (TARGET,)),
     Claim("4.1.1", "fig07_08", "non-impact: bit axial velocity = V0", "0.00222 m/s",
-          value("rop", 0.00222, 0.0001, **SOFT_NONE)),
+          value("rop", 0.00222, 0.0001, **SOFT_NONE), (CONSTRUCTION,)),
     Claim("4.1.1", "fig07_08", "CPD: highest bit speed", "126.79 rpm",
-          value("bit_speed_max_rpm", 126.79, 2.0, **SOFT_CPD)),
+          value("bit_speed_max_rpm", 126.79, 2.0, **SOFT_CPD), (TARGET,)),
     Claim("4.1.1", "fig07_08", "CPD: lowest bit speed", "113.19 rpm",
-          value("bit_speed_min_rpm", 113.19, 2.0, **SOFT_CPD)),
+          value("bit_speed_min_rpm", 113.19, 2.0, **SOFT_CPD), (TARGET,)),
     Claim("4.1.1", "fig07_08", "CPD: highest bit axial velocity", "0.0034 m/s",
           value("bit_axial_velocity_max", 0.0034, 0.0005, **SOFT_CPD)),
     Claim("4.1.1", "fig07_08", "CPD: lowest bit axial velocity", "0.001 m/s",
           value("bit_axial_velocity_min", 0.001, 0.0005, **SOFT_CPD)),
-    Claim("4.1.1", "fig07_08", "CPD: Sa", "0.079 g", value("Sa", 0.079, 0.02, **SOFT_CPD)),
+    Claim("4.1.1", "fig07_08", "CPD: Sa", "0.079 g", value("Sa", 0.079, 0.02, **SOFT_CPD),
+          (TARGET,)),
     Claim("4.1.1", "fig07_08", "CPD: S1 (contradicts the quoted speed band, which is 0.057)",
           "0.008", value("S1", 0.008, 0.005, **SOFT_CPD)),
     Claim("4.1.1", "fig07_08", "CPD vs non-impact: no significant difference in displacement",
-          "equal penetration", check(_penetration_equal)),
+          "equal penetration", check(_penetration_equal), (CONSTRUCTION,)),
     # Sec. 4.1.2: hard rock
     Claim("4.1.2", "fig09_10", "non-impact: stick-slip with reverse rotation",
           "stick and backward rotation", check(_stick_slip("none", True, reverse=True))),
     Claim("4.1.2", "fig09_10", "non-impact: bit bounce (off bottom part of the time)",
           "bounce", check(_bounce)),
     Claim("4.1.2", "fig09_10", "non-impact: slip peak bit speed", "341.78 rpm",
-          value("bit_speed_max_rpm", 341.78, 30.0, mode="none")),
+          value("bit_speed_max_rpm", 341.78, 30.0, mode="none"), (TARGET,)),
     Claim("4.1.2", "fig09_10", "non-impact: peak bit axial velocity", "0.15 m/s",
           value("bit_axial_velocity_max", 0.15, 0.03, mode="none")),
     Claim("4.1.2", "fig09_10", "non-impact: Sa", "1.90 g (moderate)",
-          value("Sa", 1.90, 0.3, mode="none")),
+          value("Sa", 1.90, 0.3, mode="none"), (TARGET,)),
     Claim("4.1.2", "fig09_10", "non-impact: S1", "1.52 (severe)",
-          value("S1", 1.52, 0.2, mode="none")),
+          value("S1", 1.52, 0.2, mode="none"), (TARGET,)),
     Claim("4.1.2", "fig09_10", "CPD: stick-slip removed", "no stick",
-          check(_stick_slip("cpd", False))),
+          check(_stick_slip_removed)),
     Claim("4.1.2", "fig09_10", "CPD: highest bit speed", "126.11 rpm",
-          value("bit_speed_max_rpm", 126.11, 2.0, mode="cpd")),
+          value("bit_speed_max_rpm", 126.11, 2.0, mode="cpd"), (TARGET,)),
     Claim("4.1.2", "fig09_10", "CPD: lowest bit speed", "113.81 rpm",
-          value("bit_speed_min_rpm", 113.81, 2.0, mode="cpd")),
+          value("bit_speed_min_rpm", 113.81, 2.0, mode="cpd"), (TARGET,)),
     Claim("4.1.2", "fig09_10", "CPD: highest bit axial velocity", "0.0027 m/s",
           value("bit_axial_velocity_max", 0.0027, 0.0005, mode="cpd")),
     Claim("4.1.2", "fig09_10", "CPD: lowest bit axial velocity", "0.0018 m/s",
           value("bit_axial_velocity_min", 0.0018, 0.0005, mode="cpd")),
     Claim("4.1.2", "fig09_10", "CPD: severity class 0 (axial and torsional)", "level 0",
-          bands({"axial_level": 0, "torsional_level": 0}, lambda ds: ds.sel(mode=["cpd"]))),
-    Claim("4.1.2", "fig09_10", "CPD raises the rate of penetration", "+4.6 %",
-          check(_rop_gain)),
+          bands({"axial_level": 0, "torsional_level": 0}, _mode("cpd"))),
+    Claim("4.1.2", "fig09_10", "CPD raises the rate of penetration (penetration over 180 s)",
+          "+4.6 %", check(_rop_gain), (TARGET, CONSTRUCTION)),
     # Sec. 4.2.1: axial amplitude (Fig. 11)
     Claim("4.2.1", "fig11", "every impact case is safe (axial and torsional)", "all safe",
           bands({"axial_band": "safe", "torsional_band": "safe"}, _impact)),
     Claim("4.2.1", "fig11", "no impact: axial moderate, torsional severe", "moderate / severe",
           bands({"axial_band": "moderate", "torsional_band": "severe"},
-                lambda ds: ds.sel({FA: [0.0], FT: [0.0]}))),
+                _no_impact)),
     *(Claim("4.2.1", "fig11", f"Ft = {ft:g} N m: Sa rises with Fa", "rises",
             trend("Sa", FA, "rises", **{FT: ft})) for ft in (0.0, 500.0, 1000.0)),
     Claim("4.2.1", "fig11", "Ft = 0: S1 rises with Fa", "rises",
@@ -324,11 +429,11 @@ CLAIMS: tuple[Claim, ...] = (
           trend("S1", FT, "falls", **{FA: 10e3})),
     # Sec. 4.2.3: frequency (Fig. 13)
     Claim("4.2.3", "fig13", "all frequencies safe, no stick-slip", "all safe",
-          bands({"axial_band": "safe", "torsional_band": "safe"}, lambda ds: ds)),
+          bands({"axial_band": "safe", "torsional_band": "safe"})),
     Claim("4.2.3", "fig13", "Sa over f: rises, falls at 40 Hz, rises again", "N-shaped",
-          trend("Sa", F, "N-shaped")),
+          trend("Sa", F, "N-shaped", turn_at=40.0)),
     Claim("4.2.3", "fig13", "S1 over f: rises, then falls, turning at 40 Hz", "rises then falls",
-          trend("S1", F, "rises then falls")),
+          trend("S1", F, "rises then falls", turn_at=40.0)),
     Claim("4.2.3", "fig13", "10-30 Hz recommended (also conclusions)", "10-30 Hz",
           check(_best_frequency)),
     # Sec. 4.2.4: rock strength (Fig. 14)
@@ -357,7 +462,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("4.2.5", "fig15", "non-impact: safe below 1500 m", "safe",
           bands({"axial_band": "safe", "torsional_band": "safe"}, _mode("none", **{LP: (0, 1500)}))),
     Claim("4.2.5", "fig15", "non-impact: above 2000 m moderate, then severe", "moderate/severe",
-          bands({"torsional_band": ["moderate", "severe"]}, _mode("none", **{LP: (2000, 1e5)}))),
+          check(_moderate_then_severe)),
     Claim("4.2.5", "fig15", "CPD: safe at every length", "safe",
           bands({"axial_band": "safe", "torsional_band": "safe"}, _mode("cpd"))),
     Claim("4.2.5", "fig15", "below 1500 m CPD's indices are slightly above non-impact's",
@@ -372,6 +477,20 @@ class Row:
     claim: Claim
     ours: str
     verdict: str
+    #: (setting, ours, verdict) of the same claim on results at other settings
+    checks: tuple[tuple[str, str, str], ...] = ()
+
+    @property
+    def robust(self) -> str:
+        """``robust`` if every other setting gives the same verdict, else ``not robust`` with
+        the numbers of each setting that differs; empty if unchecked or not run."""
+        if not self.checks or self.verdict == NOT_RUN:
+            return ""
+        differ = [c for c in self.checks if c[2] != self.verdict]
+        if not differ:
+            return "robust"
+        return "not robust: " + "; ".join(f"{label}: {ours} ({verdict})"
+                                          for label, ours, verdict in differ)
 
 
 def compare(ds: xr.Dataset, study: str | None = None) -> list[Row]:
@@ -389,27 +508,66 @@ def compare(ds: xr.Dataset, study: str | None = None) -> list[Row]:
     return rows
 
 
-def report(results_dir: str | Path = "results") -> list[Row]:
-    """Every claim, evaluated on ``results_dir/<study>.nc`` where that file exists."""
+def setting(ds: xr.Dataset) -> str:
+    """The numerical setting of a results file: time step and analysis window."""
+    t_end = re.search(r"t_end=([0-9.eE+-]+)", ds.attrs.get("solver", ""))
+    dt = float(np.nanmax(ds["dt"].values)) if "dt" in ds else float("nan")
+    window = f"{float(ds.attrs['t_transient']):g}-{float(t_end.group(1)):g} s" \
+        if t_end and "t_transient" in ds.attrs else "?"
+    return f"dt {dt:g} s, window {window}"
+
+
+def _study_rows(folder: Path, study: str) -> tuple[list[Row], str]:
+    path = Path(folder) / f"{study}.nc"
+    if not path.exists():
+        return [Row(c, "-", NOT_RUN) for c in CLAIMS if c.study == study], ""
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    return compare(ds, study), setting(ds)
+
+
+def report(results_dir: str | Path = "results", others: tuple = ()) -> list[Row]:
+    """Every claim, evaluated on ``results_dir/<study>.nc`` where that file exists; with
+    ``others``, folders of the same studies at other settings (dt/2, an earlier window), each
+    row also carries their verdicts for :attr:`Row.robust`."""
     rows = []
     for study in dict.fromkeys(c.study for c in CLAIMS):
-        path = Path(results_dir) / f"{study}.nc"
-        if path.exists():
-            with xr.open_dataset(path) as ds:
-                rows += compare(ds.load(), study)
-        else:
-            rows += [Row(c, "-", NOT_RUN) for c in CLAIMS if c.study == study]
+        base, _ = _study_rows(results_dir, study)
+        checks: list[list[tuple[str, str, str]]] = [[] for _ in base]
+        for folder in others:
+            other, label = _study_rows(folder, study)
+            for k, r in enumerate(other):
+                if r.verdict != NOT_RUN:
+                    checks[k].append((label, r.ours, r.verdict))
+        rows += [Row(r.claim, r.ours, r.verdict, tuple(c)) for r, c in zip(base, checks)]
     return rows
 
 
+def summary(rows: list[Row]) -> str:
+    """The count of verdicts, of weak evidence among the reproduced, and of robust verdicts."""
+    counts = ", ".join(f"{v} {sum(r.verdict == v for r in rows)}" for v in VERDICTS)
+    weak = [r for r in rows if r.verdict == REPRODUCED and r.claim.evidence]
+    kinds = {k: sum(k in r.claim.evidence for r in weak) for k in EVIDENCE}
+    text = f"{counts} (of {len(rows)}); weak evidence among the reproduced: {len(weak)} (" + \
+        ", ".join(f"{k} {n}" for k, n in kinds.items()) + ")"
+    checked = [r for r in rows if r.robust]
+    if checked:
+        shaky = [r for r in checked if r.robust != "robust"]
+        text += f"; not robust: {len(shaky)} of {len(checked)} checked"
+        solid = [r for r in checked if r.robust == "robust" and r.verdict == REPRODUCED
+                 and not r.claim.evidence]
+        text += f"; reproduced, robust and not weak: {len(solid)}"
+    return text
+
+
 def markdown(rows: list[Row]) -> str:
-    """The rows as a markdown table (section, claim, paper, ours, verdict, command)."""
-    lines = ["| § | claim | paper | ours | verdict | command |", "|---|---|---|---|---|---|"]
+    """The rows as a markdown table (section, claim, paper, ours, verdict, evidence, robust,
+    command) and the :func:`summary` line."""
+    lines = ["| § | claim | paper | ours | verdict | weak evidence | robust | command |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         c = r.claim
         lines.append(f"| {c.section} | {c.text} | {c.paper} | {r.ours} | {r.verdict} | "
-                     f"`{c.command}` |")
-    counts = {v: sum(r.verdict == v for r in rows) for v in (REPRODUCED, PARTLY, NOT, NOT_RUN)}
-    lines.append("")
-    lines.append(", ".join(f"{k}: {n}" for k, n in counts.items()))
+                     f"{', '.join(c.evidence)} | {r.robust or '-'} | `{c.command}` |")
+    lines += ["", summary(rows)]
     return "\n".join(lines)

@@ -2,14 +2,16 @@
 
 The paper reports its studies as trends ("Sa rises with Fa", "S1 first falls, then rises",
 "N-shaped"). :func:`shape_of` turns a sampled curve into one of those words, so that a claim
-and a result can be compared without reading plots: steps smaller than ``tolerance`` count as
-flat, and a run of equal-signed steps is one leg of the shape.
+and a result can be compared without reading plots. A leg of the shape is a change larger than
+``tolerance`` measured from the last extremum, not step by step: a drift made of small steps
+is a trend once its total exceeds the tolerance, and a wiggle smaller than the tolerance never
+is.
 """
 from __future__ import annotations
 
 import numpy as np
 
-#: leg signs (after merging) -> the word the paper uses
+#: leg signs -> the word the paper uses
 SHAPES = {
     (): "flat",
     (1,): "rises",
@@ -21,20 +23,49 @@ SHAPES = {
 }
 
 
-def legs(values, tolerance: float) -> tuple[int, ...]:
-    """Signs of the successive monotone legs of ``values`` (steps within ``tolerance`` are
-    flat and dropped; adjacent equal signs merge)."""
+def _zigzag(y: np.ndarray, tolerance: float) -> tuple[list[int], list[int]]:
+    """Leg signs and the indices of the extrema between legs (a zigzag filter): a new leg
+    starts when the curve has moved more than ``tolerance`` from the running extremum."""
+    signs: list[int] = []
+    turns: list[int] = []
+    lo = hi = 0  # running extrema (indices) since the last turn
+    for k in range(1, y.size):
+        if y[k] < y[lo]:
+            lo = k
+        if y[k] > y[hi]:
+            hi = k
+        if not signs:
+            if y[k] - y[lo] > tolerance:
+                signs.append(1)
+                hi = k
+            elif y[hi] - y[k] > tolerance:
+                signs.append(-1)
+                lo = k
+        elif signs[-1] == 1 and y[hi] - y[k] > tolerance:
+            signs.append(-1)
+            turns.append(hi)
+            lo = k
+        elif signs[-1] == -1 and y[k] - y[lo] > tolerance:
+            signs.append(1)
+            turns.append(lo)
+            hi = k
+    return signs, turns
+
+
+def _curve(values) -> np.ndarray:
     y = np.asarray(values, dtype=float)
     if y.ndim != 1 or y.size < 2:
         raise ValueError(f"a trend needs a 1-d curve of >= 2 points, got shape {y.shape}")
+    return y
+
+
+def legs(values, tolerance: float) -> tuple[int, ...]:
+    """Signs of the successive monotone legs of ``values``; ``(0,)`` if a value is not
+    finite (a failed or missing point)."""
+    y = _curve(values)
     if not np.all(np.isfinite(y)):
-        return (0,)  # marks "undefined": a failed or missing point
-    out: list[int] = []
-    for step in np.diff(y):
-        sign = 0 if abs(step) <= tolerance else int(np.sign(step))
-        if sign and (not out or out[-1] != sign):
-            out.append(sign)
-    return tuple(out)
+        return (0,)
+    return tuple(_zigzag(y, tolerance)[0])
 
 
 def shape_of(values, tolerance: float) -> str:
@@ -47,15 +78,18 @@ def shape_of(values, tolerance: float) -> str:
     return SHAPES.get(signs, "irregular")
 
 
+def turning_indices(values, tolerance: float) -> list[int]:
+    """Indices of the extrema between the legs (the minimum of "falls then rises", the
+    maximum and then the minimum of "N-shaped"); empty for a monotone, flat or undefined
+    curve."""
+    y = _curve(values)
+    if not np.all(np.isfinite(y)):
+        return []
+    return _zigzag(y, tolerance)[1]
+
+
 def turning_index(values, tolerance: float) -> int | None:
-    """Index of the first extremum: where the first leg ends (the minimum of "falls then
-    rises", the first maximum of "N-shaped"); None for a monotone, flat or undefined curve."""
-    y = np.asarray(values, dtype=float)
-    if legs(y, tolerance) in ((), (0,)) or len(legs(y, tolerance)) < 2:
-        return None
-    steps = np.diff(y)
-    significant = [(k, int(np.sign(d))) for k, d in enumerate(steps) if abs(d) > tolerance]
-    first = significant[0][1]
-    end = next(k for k, sign in significant if sign == -first)  # first step of the 2nd leg
-    head = y[:end + 1]
-    return int(np.argmax(head) if first > 0 else np.argmin(head))
+    """Index of the first extremum between legs; None for a monotone, flat or undefined
+    curve."""
+    turns = turning_indices(values, tolerance)
+    return turns[0] if turns else None

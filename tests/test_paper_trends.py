@@ -23,8 +23,7 @@ REPRODUCED = {
     "fig12": ["Fa = 0 kN: Ft has a negligible effect on Sa",
               "Fa = 10 kN: Ft has a negligible effect on Sa",
               "CPD gives higher Sa than pure torsional impact"],
-    "fig13": ["all frequencies safe, no stick-slip",
-              "S1 over f: rises, then falls, turning at 40 Hz"],
+    "fig13": ["all frequencies safe, no stick-slip"],  # S1 turns at 20 Hz, not 40: partly
     "fig14": ["non-impact: Sa rises with rock strength",
               "non-impact: S1 rises with rock strength", "CPD: safe at every strength"],
     "fig15": ["CPD: safe at every length"],
