@@ -263,12 +263,13 @@ def _benefit_grows(along):
     """CPD's benefit, S1(none) - S1(cpd), is positive and rises along ``along``."""
     def test(ds):
         gain = curve(ds, "S1", along, mode="none") - curve(ds, "S1", along, mode="cpd")
-        got = shape_of(gain, trend_tolerance(gain))
+        tol = trend_tolerance(gain)
+        got = shape_of(gain, tol)
         positive = bool(np.all(gain > 0))
         ours = f"S1(none) - S1(cpd): {got} {_fmt(gain)}"
         if got == "rises" and positive:
             return ours, True
-        return ours, None if gain[-1] > gain[0] and gain[-1] > 0 else False
+        return ours, None if gain[-1] - gain[0] > tol and gain[-1] > 0 else False
     return test
 
 
@@ -314,7 +315,7 @@ def _moderate_then_severe(ds):
     rank = {"safe": 0, "moderate": 1, "severe": 2}
     got = [rank.get(str(b), -1) for b in sub["torsional_band"].values]
     ours = "torsional " + ", ".join(str(b) for b in sub["torsional_band"].values) + \
-        f" at {_fmt(sub[LP].values)} m"
+        " at " + ", ".join(f"{x:g}" for x in sub[LP].values) + " m"
     if not got or min(got) < 1:
         return ours, False
     ordered = all(b >= a for a, b in zip(got, got[1:]))

@@ -272,3 +272,58 @@ def test_a_verdict_that_changes_with_the_setting_is_not_robust(tmp_path):
     assert rows["stick-slip frequency"].robust == ""  # not run: nothing to check
     summary = paper.summary(list(rows.values()))
     assert "not robust: " in summary and "vacuous 0" in summary
+
+
+def test_benefit_grows_needs_a_rising_positive_gain():
+    text = "the benefit of CPD grows with string length"
+    lengths = [1000.0, 1500.0, 2000.0, 2500.0]
+    def run(none, cpd):
+        return claim(text).evaluate(along_mode("pipe_length", lengths, S1=(none, cpd)))[1]
+    cpd = [0.05, 0.05, 0.05, 0.05]
+    assert run([0.1, 0.2, 0.3, 0.4], cpd) == paper.REPRODUCED
+    assert run([0.1, 0.3, 0.2, 0.4], cpd) == paper.PARTLY   # up end to end, not monotone
+    assert run([0.4, 0.3, 0.2, 0.1], cpd) == paper.NOT
+    assert run([0.30, 0.33, 0.32, 0.301], cpd) == paper.NOT  # about constant
+
+
+def fig12_like(s1_of, sa_of=lambda a, t: 0.05):
+    """Fig. 12's grid (Fa 0, 5, 10 kN x Ft 0-1000 N m) with S1 = s1_of(Fa [kN], Ft [kN m])."""
+    fa, ft = np.array([0.0, 5e3, 10e3]), np.linspace(0.0, 1000.0, 5)
+    dims = ("axial_impact_amplitude", "torsional_impact_amplitude")
+    grid = [(a / 1e3, t / 1e3) for a in fa for t in ft]
+    return xr.Dataset({"S1": (dims, np.reshape([s1_of(*g) for g in grid], (3, 5))),
+                       "Sa": (dims, np.reshape([sa_of(*g) for g in grid], (3, 5)))},
+                      coords={dims[0]: fa, dims[1]: ft}, attrs={"sweep_name": "fig12"})
+
+
+def test_minimum_of_s1_must_move_to_larger_ft():
+    text = "the Ft of the S1 minimum grows with Fa"
+    grows = fig12_like(lambda a, t: 0.1 + (t - 0.25 - a / 20) ** 2)  # minima 250, 500 N m
+    same = fig12_like(lambda a, t: 0.1 + (t - 0.5) ** 2)
+    monotone = fig12_like(lambda a, t: 0.1 + 0.1 * t)
+    assert verdicts(grows)[text] == paper.REPRODUCED
+    assert verdicts(same)[text] == paper.NOT
+    assert verdicts(monotone)[text] == paper.NOT
+
+
+def test_cpd_sa_above_pure_torsional():
+    text = "CPD gives higher Sa than pure torsional impact"
+    assert verdicts(fig12_like(lambda a, t: 0.1, lambda a, t: 0.03 + 0.02 * a))[text] == \
+        paper.REPRODUCED
+    assert verdicts(fig12_like(lambda a, t: 0.1, lambda a, t: 0.2 - 0.01 * a))[text] == paper.NOT
+
+
+def test_penetration_bounce_and_reverse_rotation_rules():
+    equal = claim("CPD vs non-impact: no significant difference in displacement").evaluate
+    bounce = claim("non-impact: bit bounce (off bottom part of the time)").evaluate
+    reverse = claim("non-impact: stick-slip with reverse rotation").evaluate
+    def two(**v):
+        return xr.Dataset({k: ("mode", np.asarray(x, float)) for k, x in v.items()},
+                          coords={"mode": ["none", "cpd"]})
+    assert equal(two(penetration=[0.0666, 0.0667]))[1] == paper.REPRODUCED
+    assert equal(two(penetration=[0.0637, 0.0700]))[1] == paper.NOT  # 10 % apart
+    assert bounce(two(bounce_fraction=[0.05, 0.0]))[1] == paper.REPRODUCED
+    assert bounce(two(bounce_fraction=[0.0, 0.0]))[1] == paper.NOT
+    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[10.0, 0.0]))[1] == paper.REPRODUCED
+    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.0, 0.0]))[1] == paper.NOT  # forward
+    assert reverse(two(stick_fraction=[0.0, 0.0], S2=[0.0, 0.0]))[1] == paper.NOT
