@@ -138,7 +138,8 @@ def ensemble(n_nodes: int, lanes: int):
     """Shared chain table, B initial states and per-lane loads from the benchmark CASE with
     the impact amplitudes spread over the lanes."""
     from common import CASE, make_problem
-    from cpd_sweep.model import steady_loads
+
+    from cpd_sweep.model.initial import steady_loads
     prob = make_problem(CASE, n_nodes)
     r = prob.rec
     _, wob, tob = steady_loads(prob.params)

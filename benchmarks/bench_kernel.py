@@ -41,12 +41,14 @@ def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None
     kernel from the initial state and returns the seconds of the kernel call alone. With
     ``stride > 0`` the traces of the last call are left in ``run.traces``."""
     from cpd_sweep import kernels
-    from cpd_sweep.chain import build_chain
-    from cpd_sweep.metrics import SUMMARY_NAMES
-    from cpd_sweep.model import Output, Solver, chain_table, initial_state, run_record
+    from cpd_sweep.model.chain import build_chain
+    from cpd_sweep.model.initial import initial_state
+    from cpd_sweep.model.metrics import SUMMARY_NAMES
+    from cpd_sweep.model.params import make_params
+    from cpd_sweep.model.point import chain_table, run_record
+    from cpd_sweep.model.solver import Output, Solver
     from cpd_sweep.numerics.accumulate import N_ACC
     from cpd_sweep.numerics.history import history_init, ring_size
-    from cpd_sweep.params import make_params
     from cpd_sweep.physics.layout import N_DIAG, N_TRACES
 
     p = make_params(dict(CASE if case is None else case,

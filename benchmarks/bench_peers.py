@@ -23,7 +23,6 @@ import math
 import time
 
 import numpy as np
-
 from bench_kernel import prepared_run
 from common import CASE, SMOOTH_CASE, make_problem, median
 from peers import jitcdde_peer, rk4_numpy, scipy_ivp
@@ -53,9 +52,11 @@ def ours_samples(case, n, dt, t_end=T_SMOOTH, repeats=5):
 def run_point_seconds(case, n, dt, t_end=T_SMOOTH, repeats=3):
     """Wall time of the public ``run_point`` (set-up included: chain, RK4 stability check by
     eigen-analysis, allocation) for the same run, summaries only."""
-    from cpd_sweep.model import Output, Solver, run_point
-    from cpd_sweep.params import make_params
     from bench_kernel import ELEMENT_LENGTHS
+
+    from cpd_sweep.model.params import make_params
+    from cpd_sweep.model.point import run_point
+    from cpd_sweep.model.solver import Output, Solver
     p = make_params(dict(case, element_length=ELEMENT_LENGTHS[n]))
     out = []
     for _ in range(repeats):
@@ -261,10 +262,12 @@ def full_case(quick: bool, ours_rows: list[dict], rtol: float) -> dict:
 
 def auto_dt(case, n):
     """The step ``Solver(dt="auto")`` chooses for ``case`` at ``n`` nodes."""
-    from cpd_sweep.chain import build_chain
-    from cpd_sweep.model import Solver, resolve_dt
-    from cpd_sweep.params import make_params
     from bench_kernel import ELEMENT_LENGTHS
+
+    from cpd_sweep.model.chain import build_chain
+    from cpd_sweep.model.params import make_params
+    from cpd_sweep.model.point import resolve_dt
+    from cpd_sweep.model.solver import Solver
     p = make_params(dict(case, element_length=ELEMENT_LENGTHS[n]))
     return resolve_dt(p, build_chain(p), Solver(dt="auto", t_end=1.0))
 

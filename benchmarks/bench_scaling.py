@@ -1,4 +1,4 @@
-"""Scaling of the public entry point ``cpd_sweep.model.run_point``.
+"""Scaling of the public entry point ``cpd_sweep.model.point.run_point``.
 
 - Element length: the cost of a fixed simulated time as the elements shrink, with
   ``Solver(dt="auto")``: nodes, the chosen step, the set-up (RK4 stability limit by
@@ -51,9 +51,11 @@ def _child(argv: list[str]) -> dict:
     """Runs inside the fresh process: ``memory T_END`` or ``length L T_END``."""
     import tracemalloc
 
-    from cpd_sweep.model import Output, Solver, run_point
-    from cpd_sweep.params import make_params
     from bench_kernel import CASE
+
+    from cpd_sweep.model.params import make_params
+    from cpd_sweep.model.point import run_point
+    from cpd_sweep.model.solver import Output, Solver
 
     kind = argv[0]
     if kind == "memory":
@@ -74,10 +76,11 @@ def _child(argv: list[str]) -> dict:
                 "peak_rss_bytes": _vm("VmHWM") if reset else None,
                 "peak_rss_increase_bytes": _vm("VmHWM") - rss_before if reset else None}
     if kind == "length":
-        from cpd_sweep.chain import build_chain
-        from cpd_sweep.model import resolve_dt
-        from cpd_sweep.stability import stability_limit
         from bench_kernel import ELEMENT_LENGTHS, prepared_run
+
+        from cpd_sweep.model.chain import build_chain
+        from cpd_sweep.model.point import resolve_dt
+        from cpd_sweep.model.stability import stability_limit
         length, t_end = float(argv[1]), float(argv[2])
         p = make_params(dict(CASE, element_length=length))
         chain = build_chain(p)

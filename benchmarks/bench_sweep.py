@@ -8,8 +8,8 @@ A fig11-sized grid (Fa 5 x Ft 3 = 15 points, hard rock, 81-node string, dt 1e-4)
 * kernel time: ``run_point`` of every grid point in this process (after a warm-up, with an
   empty stability-limit memo), no dask, no files: the work a sweep cannot avoid;
 * for 1 and 2 workers, the sweep's compute phase (first task submitted -> last point in the
-  journal) from :func:`cpd_sweep.sweep.execute` at the default chunk size, the one-off cluster
-  start (processes, imports, kernel cache load) and the final NetCDF write, reported apart;
+  journal) from :func:`cpd_sweep.sweep.engine.execute` at the default chunk size, the one-off
+  cluster start (processes, imports, kernel cache load) and the final NetCDF write, reported apart;
 * speed-up = compute(1 worker) / compute(2 workers) (target >= 1.8; the ceiling for 15 equal
   points on 2 workers is 15/8 = 1.875);
 * overhead per point = (compute(1 worker) - sum of kernel times) / 15, plus the final write
@@ -58,20 +58,20 @@ def kernel_times(sweep, repeats: int) -> list:
     the model: the limit is solved once per distinct string per process), so a repeat does the
     work one fresh worker process does for the grid; no dask, no files.
     """
-    from cpd_sweep import stability
     from cpd_sweep.config import merged_params
-    from cpd_sweep.model import run_point
-    from cpd_sweep.sweep import _single_threaded_blas, warm_up
-    _single_threaded_blas()  # as in the workers
-    warm_up()
+    from cpd_sweep.model import stability
+    from cpd_sweep.model.point import run_point
+    from cpd_sweep.sweep.engine import single_threaded_blas, warm_up
     params = [merged_params(sweep.preset, sweep.grid.overrides(i)) for i in range(sweep.grid.size)]
     out = []
-    for _ in range(repeats):
-        getattr(stability, "_CACHE", {}).clear()
-        start = time.perf_counter()
-        for p in params:
-            run_point(p, sweep.solver, sweep.output.kernel_output)
-        out.append(time.perf_counter() - start)
+    with single_threaded_blas:  # as in the workers
+        warm_up()
+        for _ in range(repeats):
+            getattr(stability, "_CACHE", {}).clear()
+            start = time.perf_counter()
+            for p in params:
+                run_point(p, sweep.solver, sweep.output.kernel_output)
+            out.append(time.perf_counter() - start)
     return out
 
 
@@ -80,7 +80,7 @@ def machine_ceiling(t_end: float) -> float:
     alone, then twice at once (fresh processes). On a shared or throttled machine this is
     below 2, and no orchestrator can beat it."""
     code = ("import sys, time; sys.path.insert(0, %r); import bench_sweep as b; "
-            "from cpd_sweep.sweepfile import parse_sweep; "
+            "from cpd_sweep.sweep.sweepfile import parse_sweep;"
             "s = parse_sweep(b.SWEEP.format(t_end=%r, t_transient=%r)); "
             "print(b.kernel_times(s, 1)[0])") % (str(Path(__file__).parent), t_end, t_end / 2)
 
@@ -94,7 +94,7 @@ def machine_ceiling(t_end: float) -> float:
 
 
 def sweep_timings(sweep, workers: int, scheduler: str) -> dict:
-    from cpd_sweep.sweep import execute
+    from cpd_sweep.sweep.engine import execute
     time.sleep(1.0)  # let the previous cluster's processes finish exiting: they would compete
     with tempfile.TemporaryDirectory() as tmp:
         return execute(sweep, Path(tmp) / "bench.nc", scheduler=scheduler, workers=workers,
@@ -111,8 +111,8 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     if args.quick:
         args.repeats = 1
-    from cpd_sweep.sweep import execute
-    from cpd_sweep.sweepfile import parse_sweep
+    from cpd_sweep.sweep.engine import execute
+    from cpd_sweep.sweep.sweepfile import parse_sweep
     sweep = parse_sweep(SWEEP.format(t_end=args.t_end, t_transient=args.t_end / 2))
     n = sweep.grid.size
     with tempfile.TemporaryDirectory() as tmp:  # first use of netCDF4, dask: not timed

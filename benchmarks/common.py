@@ -2,8 +2,8 @@
 method starts from, and the machine description.
 
 Every method (our kernel and each peer) starts from the same chain table, initial state and
-initial delay history, built by the package's own set-up code (``cpd_sweep.model``); the peers
-implement only the right-hand side and the integration.
+initial delay history, built by the package's own set-up code (``cpd_sweep.model.point``); the
+peers implement only the right-hand side and the integration.
 """
 from __future__ import annotations
 
@@ -56,9 +56,11 @@ class Problem:
 
 def make_problem(case: dict, n_nodes: int, dt: float = 1e-4, t_end: float = 1.0) -> Problem:
     """Build the shared inputs for ``case`` at ``n_nodes`` (81, 161 or 321)."""
-    from cpd_sweep.chain import build_chain
-    from cpd_sweep.model import Output, Solver, chain_table, initial_state, run_record
-    from cpd_sweep.params import make_params
+    from cpd_sweep.model.chain import build_chain
+    from cpd_sweep.model.initial import initial_state
+    from cpd_sweep.model.params import make_params
+    from cpd_sweep.model.point import chain_table, run_record
+    from cpd_sweep.model.solver import Output, Solver
 
     p = make_params(dict(case, element_length=ELEMENT_LENGTHS[n_nodes]))
     chain = build_chain(p)

@@ -58,7 +58,7 @@ class _Parser(argparse.ArgumentParser):
 def _error(args, exc) -> int:
     """Print ``error: <input file>: <message>`` (``error: <path>: ...`` for a problem with
     another path, e.g. the output), and return the exit code of bad input, 2."""
-    from cpd_sweep.preflight import PathError
+    from cpd_sweep.sweep.preflight import PathError
     where = "" if isinstance(exc, PathError) else f"{args.file}: "
     print(f"error: {where}{exc}", file=sys.stderr)
     return 2
@@ -112,7 +112,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     p = sub.add_parser("compare", help="the paper's claims against results/figNN.nc "
-                                       "(cpd_sweep/paper.py)")
+                                       "(cpd_sweep/study/paper.py)")
     p.add_argument("folder", type=Path, nargs="?", default=Path("results"),
                    help="folder of the figure studies' results (default: results/)")
     p.add_argument("-o", "--output", type=Path, default=None,
@@ -157,8 +157,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _case(args) -> int:
     from cpd_sweep.config import load_case  # import after parsing so --help is instant
-    from cpd_sweep.preflight import check_case
     from cpd_sweep.run import run_case
+    from cpd_sweep.sweep.preflight import check_case
     out = args.output or Path("results") / f"{args.file.stem}.nc"
     try:
         case = load_case(args.file)
@@ -181,8 +181,8 @@ def _case(args) -> int:
 
 def _sweep(args, argv) -> int:
     from cpd_sweep.io import OutputError
-    from cpd_sweep.sweep import IncompleteSweep, execute
-    from cpd_sweep.sweepfile import MAX_POINTS, check_scheduler, load_sweep
+    from cpd_sweep.sweep.engine import IncompleteSweep, execute
+    from cpd_sweep.sweep.sweepfile import MAX_POINTS, check_scheduler, load_sweep
     try:
         chunk_size = _chunk_size(args.chunk_size)
     except ValueError as exc:
@@ -233,11 +233,11 @@ def _sweep(args, argv) -> int:
 
 
 def _dry_run(sweep, args) -> int:
-    from cpd_sweep.grid import NS_PER_STATE_STEP, point_costs
-    from cpd_sweep.preflight import available_memory, check_sweep, format_bytes, sweep_memory
-    from cpd_sweep.store import header_for
-    from cpd_sweep.sweep import _duration
-    from cpd_sweep.sweepfile import Compute, is_address
+    from cpd_sweep.sweep.engine import _duration
+    from cpd_sweep.sweep.grid import NS_PER_STATE_STEP, point_costs
+    from cpd_sweep.sweep.preflight import available_memory, check_sweep, format_bytes, sweep_memory
+    from cpd_sweep.sweep.store import header_for
+    from cpd_sweep.sweep.sweepfile import Compute, is_address
     grid, out = sweep.grid, sweep.output
     c = sweep.compute
     sched = args.scheduler or c.scheduler
@@ -292,8 +292,8 @@ def _listed(values, head: int = 6, tail: int = 3) -> str:
 
 
 def _calibrate(args) -> int:
-    from cpd_sweep.calibrate import calibrate, load_calibration
-    from cpd_sweep.sweepfile import check_scheduler
+    from cpd_sweep.study.calibrate import calibrate, load_calibration
+    from cpd_sweep.sweep.sweepfile import check_scheduler
     try:
         check_scheduler(args.scheduler, "--scheduler")
         cal = load_calibration(args.file)
@@ -319,7 +319,7 @@ def _calibrate(args) -> int:
 
 
 def _compare(args) -> int:
-    from cpd_sweep import paper
+    from cpd_sweep.study import paper
     for folder in (args.folder, *args.robust):
         if not folder.is_dir():
             print(f"error: {folder}: not a folder", file=sys.stderr)
@@ -352,7 +352,7 @@ def _time_span(text: str):
 
 def _plot(args) -> int:
     try:
-        from cpd_sweep.plots import plot_file
+        from cpd_sweep.study.plots import plot_file
         out = plot_file(args.file, args.output, _time_span(args.time))
     except ImportError as exc:
         print(f"error: plotting needs matplotlib (pip install -e '.[plot]'): {exc}",

@@ -29,10 +29,11 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from cpd_sweep.grading import SeverityTable, load_table
-from cpd_sweep.model import Output, Solver, check_output, check_solver, check_start
-from cpd_sweep.params import Params, check_keys, check_table, make_params, suggest
-from cpd_sweep.state import read_state
+from cpd_sweep.model.grading import SeverityTable, load_table
+from cpd_sweep.model.params import Params, check_keys, check_table, make_params, suggest
+from cpd_sweep.model.point import check_start
+from cpd_sweep.model.solver import Output, Solver, check_output, check_solver
+from cpd_sweep.model.state import read_state
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """One-run entry points: :func:`simulate` (Python) and :func:`run_case` (a case file to NetCDF).
 
-A single run is a sweep of size one in spirit: both call :func:`cpd_sweep.model.run_point`, the
-function the sweep calls for each grid point.
+A single run is a sweep of size one in spirit: both call :func:`cpd_sweep.model.point.run_point`,
+the function the sweep calls for each grid point.
 """
 from __future__ import annotations
 
@@ -10,13 +10,14 @@ from pathlib import Path
 import xarray as xr
 
 from cpd_sweep.config import Case, load_case
-from cpd_sweep.dataset import run_dataset
 from cpd_sweep.io import refuse_input_as_output, write_netcdf
 from cpd_sweep.lock import output_lock
-from cpd_sweep.model import Output, Solver, run_point
-from cpd_sweep.params import Params, make_params
-from cpd_sweep.preflight import check_case, check_run
-from cpd_sweep.state import State, read_state
+from cpd_sweep.model.dataset import run_dataset
+from cpd_sweep.model.params import Params, make_params
+from cpd_sweep.model.point import run_point
+from cpd_sweep.model.solver import Output, Solver
+from cpd_sweep.model.state import State, read_state
+from cpd_sweep.sweep.preflight import check_case, check_run
 
 
 def simulate(params: Params | dict | None = None, solver: Solver | None = None,

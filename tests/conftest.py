@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from cpd_sweep.params import make_params
+from cpd_sweep.model.params import make_params
 
 G0 = 9.81
 

@@ -24,8 +24,8 @@ def shortened_text(study: str, t_end: float, t_transient: float, traces=None) ->
 def run_shortened(study: str, out: Path, t_end: float, t_transient: float,
                   traces=None) -> Path:
     """Run the shortened study (synchronous scheduler) into ``out``; returns ``out``."""
-    from cpd_sweep.sweep import execute
-    from cpd_sweep.sweepfile import parse_sweep
+    from cpd_sweep.sweep.engine import execute
+    from cpd_sweep.sweep.sweepfile import parse_sweep
     path = ROOT / "sweeps" / f"{study}.toml"
     sweep = parse_sweep(shortened_text(study, t_end, t_transient, traces), str(path))
     assert sweep.name == study  # paper.compare looks the claims up by sweep_name

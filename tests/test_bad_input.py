@@ -15,15 +15,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from test_sweep_files import ROOT, edit
+from test_sweep_files import TINY as SWEEP
 
-from cpd_sweep import cli, paper
-from cpd_sweep.model import Output, Solver, run_point
-from cpd_sweep.params import make_params
-from cpd_sweep.preflight import PathError
+from cpd_sweep import cli
+from cpd_sweep.model.params import make_params
+from cpd_sweep.model.point import run_point
+from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.run import run_case, simulate
-from cpd_sweep.sweep import execute
-from cpd_sweep.sweepfile import load_sweep, parse_sweep
-from test_sweep_files import ROOT, TINY as SWEEP, edit
+from cpd_sweep.study import paper
+from cpd_sweep.sweep.engine import execute
+from cpd_sweep.sweep.preflight import PathError
+from cpd_sweep.sweep.sweepfile import load_sweep, parse_sweep
 
 # A short case: 9-node string (hard preset, 200 m elements), 0.2 s at dt 2e-4.
 CASE = """

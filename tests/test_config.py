@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from cpd_sweep.config import parse_case
-from cpd_sweep.model import Solver, run_point
-from cpd_sweep.params import make_params
+from cpd_sweep.model.params import make_params
+from cpd_sweep.model.point import run_point
+from cpd_sweep.model.solver import Solver
 
 CASE = """
 [case]
@@ -94,7 +95,7 @@ def test_a_section_or_lumped_block_that_is_no_table_is_named():
 
 def test_a_lumped_string_has_no_node_depths():
     """Masses and stiffnesses carry no lengths: depth [m] is NaN, not the node number."""
-    from cpd_sweep.chain import build_chain
+    from cpd_sweep.model.chain import build_chain
     chain = build_chain(make_params({"lumped": {
         "node_mass": [1e3, 2e3], "node_inertia": [10.0, 20.0],
         "element_axial_stiffness": [1e6], "element_torsional_stiffness": [1e3]}}))
@@ -103,8 +104,8 @@ def test_a_lumped_string_has_no_node_depths():
 
 def test_dt_above_the_stability_limit_states_the_limit():
     p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6})
-    from cpd_sweep.chain import build_chain
-    from cpd_sweep.stability import stability_limit
+    from cpd_sweep.model.chain import build_chain
+    from cpd_sweep.model.stability import stability_limit
     limit = stability_limit(p, build_chain(p))
     with pytest.raises(ValueError) as err:
         run_point(p, Solver(dt=1.01 * limit, t_end=1.0))

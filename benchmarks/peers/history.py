@@ -6,8 +6,8 @@ output (``solve_ivp``). Only steps that carry the front (the largest angle reach
 further are kept, so the kept segments' end angles increase and a lookup of the angle ``phi``
 is a bisection over them followed by a root solve of ``theta_b(t) = phi`` inside the segment;
 ``u_b`` is then evaluated at that instant. Before the first segment the linear initial history
-of ``cpd_sweep.model.initial_state`` applies. Segments more than ``span`` radians behind the
-front are dropped, so memory stays bounded like the kernel's ring.
+of ``cpd_sweep.model.initial.initial_state`` applies. Segments more than ``span`` radians behind
+the front are dropped, so memory stays bounded like the kernel's ring.
 """
 from __future__ import annotations
 

@@ -4,8 +4,9 @@ The kernel owns one float64 array ``acc`` of length :data:`N_ACC` per run, calls
 :func:`acc_reset` once, :func:`acc_update` once per integration step inside the analysis
 window (``t >= t_transient``; fixed step, so every sample has equal weight), and
 :func:`acc_finalize` once at the end. The metrics, their order and their units are declared in
-:mod:`cpd_sweep.metrics` (``SUMMARY_NAMES``); :func:`cpd_sweep.metrics.summary_from_series`
-is the numpy reference that this module must reproduce to 1e-12 relative.
+:mod:`cpd_sweep.model.metrics` (``SUMMARY_NAMES``);
+:func:`cpd_sweep.model.metrics.summary_from_series` is the numpy reference that this module must
+reproduce to 1e-12 relative.
 
 Accuracy: a 60 s run at 1e-4 s is 6e5 samples, so naive running sums lose up to ~1e-11
 relative. Every sum therefore uses Neumaier (compensated) summation, and the two standard
@@ -169,7 +170,7 @@ def acc_update(acc, t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_sp
 
 @njit
 def acc_finalize(acc, rotary_speed_ref, bit_radius, out):
-    """Write the metrics, in the order of ``cpd_sweep.metrics.SUMMARY_NAMES``, into ``out``.
+    """Write the metrics, in the order of ``cpd_sweep.model.metrics.SUMMARY_NAMES``, into ``out``.
 
     Parameters
     ----------

@@ -1,1 +1,3 @@
-"""Physical models as njit kernels: chain equations, bit-rock law, impact loads."""
+"""Physical models as njit kernels: chain equations, bit-rock law, impact loads, the state and
+trace layout. May import ``cpd_sweep.numerics`` and itself; nothing above the kernels.
+"""

@@ -1,5 +1,5 @@
 """Small versions of the paper's parameter studies (sweeps/fig11-15.toml) for the trend
-regression test (tests/test_paper_trends.py): the same preset, parameters and solver, fewer
+regression test (tests/study/test_paper_trends.py): the same preset, parameters and solver, fewer
 axis values. Regenerate the golden results after an intended change of the physics with
 
     python tests/golden/small_studies.py        # rewrites tests/golden/<study>_small.nc
@@ -13,7 +13,7 @@ import tempfile
 import tomllib
 from pathlib import Path
 
-from cpd_sweep.calibrate import toml_value
+from cpd_sweep.study.calibrate import toml_value
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = Path(__file__).resolve().parent
@@ -58,8 +58,8 @@ def small_sweep_text(study: str) -> str:
 
 def run_small(study: str, out: Path, scheduler: str | None = None):
     """Run the small study into ``out``; returns the Dataset."""
-    from cpd_sweep.sweep import execute
-    from cpd_sweep.sweepfile import parse_sweep
+    from cpd_sweep.sweep.engine import execute
+    from cpd_sweep.sweep.sweepfile import parse_sweep
     sweep = parse_sweep(small_sweep_text(study), path=f"sweeps/{study}.toml (small)")
     return execute(sweep, out, scheduler=scheduler, quiet=True).dataset
 

@@ -62,19 +62,19 @@ MUTANTS = (
     Mutant("RK4 weights (2 k1 + k2 + 2 k3 + k4)", "cpd_sweep/numerics/rk4.py",
            "c * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])",
            "c * (2.0 * k1[i] + k2[i] + 2.0 * k3[i] + k4[i])", PHYSICS),
-    Mutant("Rayleigh term: mass instead of inertia in c_it", "cpd_sweep/chain.py",
+    Mutant("Rayleigh term: mass instead of inertia in c_it", "cpd_sweep/model/chain.py",
            "torsional_damping=p.rayleigh_alpha * inertia[:-1]",
            "torsional_damping=p.rayleigh_alpha * mass[:-1]", PHYSICS),
     Mutant("S1 factor (max - min) / Omega0", "cpd_sweep/numerics/accumulate.py",
            "(acc[_W_MAX] - acc[_W_MIN]) / (2.0 * rotary_speed_ref)",
            "(acc[_W_MAX] - acc[_W_MIN]) / rotary_speed_ref", METRICS),
-    Mutant("buoyancy ignored (f_B = 1)", "cpd_sweep/chain.py",
+    Mutant("buoyancy ignored (f_B = 1)", "cpd_sweep/model/chain.py",
            "return 1.0 - p.mud_density / p.steel_density", "return 1.0", PHYSICS),
     Mutant("delay lookup sector 2 pi / (N + 1)", "cpd_sweep/physics/rhs.py",
            "2.0 * math.pi / p.N, p.passes", "2.0 * math.pi / (p.N + 1.0), p.passes", PHYSICS),
     Mutant("deepest cut skips the oldest pass", "cpd_sweep/numerics/history.py",
            "for k in range(2, passes + 1):", "for k in range(2, passes):", PHYSICS),
-    Mutant("journal CRC not checked", "cpd_sweep/journal.py",
+    Mutant("journal CRC not checked", "cpd_sweep/sweep/journal.py",
            " or zlib.crc32(payload) != crc:", ":", JOURNAL),
     Mutant("Hermite slope limiter off", "cpd_sweep/numerics/history.py",
            "if abs(dy0) * dphi > 3.0 * rise or abs(dy1) * dphi > 3.0 * rise:", "if False:",
@@ -99,14 +99,16 @@ def copy_repository(dest: Path, tests_rev: str | None) -> None:
 
 
 def fast_test_files(tests: Path) -> list[str]:
-    return sorted(p.name for p in tests.iterdir()
-                  if (p.name.startswith("test_") and p.suffix == ".py") and p.name not in SLOW)
+    """Paths (relative to ``tests``) of the fast test files, in every folder of the tests."""
+    return sorted(str(p.relative_to(tests)) for p in tests.rglob("test_*.py")
+                  if p.name not in SLOW and not set(p.relative_to(tests).parts) & set(SLOW))
 
 
 def run_tests(copy: Path, first: tuple, timeout: float) -> tuple[str, str, float]:
     """``(outcome, first failing test or note, seconds)`` for the tests of ``copy``."""
     files = fast_test_files(copy / "tests")
-    order = [f for f in first if f in files] + [f for f in files if f not in first]
+    first_paths = [f for name in first for f in files if Path(f).name == name]
+    order = first_paths + [f for f in files if f not in first_paths]
     env = dict(os.environ, PYTHONPATH=str(copy), NUMBA_CACHE_DIR=str(copy / ".numba_cache"),
                PYTHONDONTWRITEBYTECODE="1")
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",

@@ -1,0 +1,120 @@
+"""Label run results as xarray Datasets: units, long names, CF status flags, provenance."""
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
+from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
+from cpd_sweep.model.outputs import TRACE_VARS
+from cpd_sweep.model.solver import Status
+from cpd_sweep.model.state import state_coords, state_variables
+
+STATUS_ATTRS = {
+    "long_name": "run status",
+    "flag_values": np.array([s.value for s in Status], dtype=np.int8),
+    "flag_meanings": " ".join(s.name for s in Status),
+}
+
+
+def package_versions() -> str:
+    """``name=version`` of the packages a result depends on."""
+    names = ("cpd_sweep", "numpy", "numba", "xarray", "netCDF4", "dask", "distributed")
+    out = []
+    for name in names:
+        try:
+            out.append(f"{name}={metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            out.append(f"{name}=absent")
+    return " ".join(out)
+
+
+def git_commit() -> str:
+    """The source tree's git commit, or "unknown" outside a checkout."""
+    try:
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=5)
+        return out.stdout.strip() if out.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def host_cpu() -> str:
+    """The CPU model and logical CPU count of this machine."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} logical CPUs"
+    except OSError:
+        pass
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} logical CPUs"
+
+
+def provenance_attrs() -> dict:
+    """Global attributes every result file carries."""
+    return {
+        "Conventions": "CF-1.10",
+        "source": "cpd_sweep drill-string model (lumped chain, Detournay-Defourny law, RK4)",
+        "package_versions": package_versions(),
+        "git_commit": git_commit(),
+        "host": f"{platform.node()} {platform.machine()}",
+        "host_cpu": host_cpu(),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
+                case_text: str = "", severity=None, start_source: str = "") -> xr.Dataset:
+    """One run as a Dataset: traces over ``time``, summaries and their severity grades (from
+    ``severity``, a ``grading.SeverityTable``; default the shipped reconstruction) as 0-d
+    variables, ``status``, and the final state (``state_*`` over ``node`` and
+    ``history_slot``, see ``cpd_sweep.model.state``) that a later run can start from;
+    ``start_source`` names the state this run started from, if any."""
+    time = result.traces[0]
+    data = {}
+    for i, var in enumerate(TRACE_VARS[1:], start=1):
+        data[var.name] = ("time", result.traces[i], {"units": var.units,
+                                                       "long_name": var.long_name})
+    for i, var in enumerate(SUMMARY_VARS):
+        data[var.name] = ((), result.summary[i], {"units": var.units, "long_name": var.long_name,
+                                                  "window": f"t >= {solver.t_transient} s"})
+    table = severity or load_table()
+    grades = grade(dict(zip(SUMMARY_NAMES, result.summary)), table)
+    for var in GRADE_VARS:
+        value = grades[var.name]
+        value = np.int8(value) if var.name.endswith("_level") else str(value)
+        data[var.name] = ((), value, {"units": var.units, "long_name": var.long_name}
+                          if var.units else {"long_name": var.long_name})
+    data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
+    coords = {"time": ("time", time, {"units": "s", "long_name": "time",
+                                      "standard_name": "time"})}
+    if result.final_state is not None:
+        data.update(state_variables(result.final_state))
+        coords.update(state_coords(result.final_state))
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(provenance_attrs())
+    ds.attrs.update({
+        "title": title,
+        "case_toml": case_text,
+        "parameters": repr(params),
+        "solver": (f"RK4 fixed step dt={result.dt!r} s (requested {solver.dt!r}), "
+                   f"n_steps={result.n_steps}, t_end={solver.t_end} s, "
+                   f"t_transient={solver.t_transient} s, output stride={output.stride}, "
+                   f"history_resolution={solver.history_resolution}, "
+                   f"history_sectors={solver.history_sectors}"),
+        "t_transient": float(solver.t_transient),  # s: start of the summaries' window
+        "dt": result.dt,
+        "n_nodes": result.n_nodes,
+        "history_out_of_range": result.history_out_of_range,
+        "severity_table": table.description,
+        "initial_state_source": start_source or params.initial_state,
+    })
+    return ds

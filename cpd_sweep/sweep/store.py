@@ -1,0 +1,157 @@
+"""The results file of a sweep: built from the journal, written atomically, resumable.
+
+While a sweep runs, finished points go to the journal (:mod:`cpd_sweep.sweep.journal`). At the end
+the driver builds one labelled Dataset from it (:func:`build_dataset`) and writes it to a
+temporary file in the target folder, moved over the target with ``os.replace``
+(:func:`cpd_sweep.io.write_netcdf`), so the target is at every moment either absent, the
+previous file, or the complete new one. The journal is removed only after that.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from cpd_sweep.io import write_netcdf
+from cpd_sweep.model.dataset import provenance_attrs
+from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
+from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
+from cpd_sweep.model.outputs import TRACE_NAMES, TRACE_VARS
+from cpd_sweep.sweep.grid import field_of
+from cpd_sweep.sweep.journal import (
+    STATUS_ATTRS,
+    Journal,
+    PointRecord,
+    PointStatus,
+    journal_path,
+    read_journal,
+)
+
+__all__ = ["build_dataset", "header_for", "read_partial", "write_results",
+           # the journal's names, so that one import serves the results-file API
+           "Journal", "PointRecord", "PointStatus", "STATUS_ATTRS", "journal_path",
+           "read_journal"]
+
+def header_for(sweep) -> dict:
+    """The journal header: what must match for ``--resume`` to continue a journal."""
+    out = sweep.output
+    n_time = 0
+    if out.traces:
+        n_steps = int(np.ceil(sweep.solver.t_end / float(sweep.solver.dt) - 1e-9))
+        n_time = n_steps // out.stride + 1
+    return {"format": 1, "sweep_name": sweep.name, "sweep_sha256": sweep.sha256,
+            "n_points": sweep.grid.size, "shape": list(sweep.grid.shape),
+            "summary_names": list(SUMMARY_NAMES), "trace_names": list(out.traces),
+            "n_time": n_time}
+
+
+def _attrs(var, **extra) -> dict:
+    units = {"units": var.units} if var.units else {}  # bands are strings: no units
+    return {**units, "long_name": var.long_name, **extra}
+
+
+def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
+    """The results file's Dataset from finished points (grid index -> PointRecord).
+
+    Dimensions are the sweep axes (plus ``time`` for traces); every point not in ``points``
+    is ``pending`` with NaN metrics. Only deterministic values enter the data variables (not
+    the wall times), so a resumed sweep gives the same variables as an uninterrupted one.
+    """
+    grid, out, solver = sweep.grid, sweep.output, sweep.solver
+    n, shape, dims = grid.size, grid.shape, grid.dims
+    status = np.full(n, PointStatus.pending, np.int8)
+    message = np.full(n, "pending", dtype=object)
+    summary = np.full((len(SUMMARY_NAMES), n), np.nan)
+    dt, n_steps = np.full(n, np.nan), np.zeros(n, np.int64)
+    n_nodes, clamped = np.zeros(n, np.int32), np.zeros(n, np.int64)
+    n_time = header_for(sweep)["n_time"]
+    traces = np.full((len(out.traces), n, n_time), np.nan, np.float32)
+    for i, r in points.items():
+        status[i], message[i], summary[:, i] = r.status, r.message, r.summary
+        dt[i], n_steps[i], n_nodes[i], clamped[i] = r.dt, r.n_steps, r.n_nodes, \
+            r.history_out_of_range
+        if n_time and r.traces is not None:
+            traces[:, i, :] = r.traces
+    # the solver's sample times, as the kernel computes them (step * dt), not a record's: a
+    # point that diverged or never ran must not decide the shared axis
+    time_axis = np.arange(n_time) * out.stride * float(solver.dt) if n_time else None
+
+    def grid_var(a, attrs):
+        return dims, a.reshape(shape), attrs
+
+    coords = {}
+    for axis in grid.axes:
+        vals = np.array(axis.values, dtype=object if axis.kind == "label" or
+                        isinstance(axis.values[0], str) else None)
+        coords[axis.name] = (axis.name, vals, {"units": axis.units, "long_name": axis.long_name}
+                             if axis.units else {"long_name": axis.long_name})
+        for key, vals in axis.sets.items():
+            if key != axis.name:  # zipped and tied parameters: coordinates along the axis
+                f = field_of(key)
+                coords[key] = (axis.name, np.array(vals), {"units": f.units,
+                                                           "long_name": f.long_name})
+    window = f"t >= {solver.t_transient} s"
+    data = {}
+    by_name = dict(zip(SUMMARY_NAMES, summary))
+    for var in SUMMARY_VARS:
+        if var.name in out.summary:
+            data[var.name] = grid_var(by_name[var.name], _attrs(var, window=window))
+    table = sweep.severity or load_table()
+    graded = grade({k: by_name[k] for k in ("Sa", "S1", "S2")}, table)
+    for var in GRADE_VARS:
+        vals = graded[var.name]
+        vals = vals.astype(np.int8) if vals.dtype.kind == "i" else vals.astype(object)
+        data[var.name] = grid_var(vals, _attrs(var, severity_table=table.description))
+    for j, name in enumerate(out.traces):
+        var = TRACE_VARS[TRACE_NAMES.index(name)]
+        data[name] = (dims + ("time",), traces[j].reshape(shape + (n_time,)), _attrs(var))
+    data["status"] = grid_var(status, STATUS_ATTRS)
+    data["message"] = grid_var(message, {"long_name": "why a point failed, or a warning"})
+    data["dt"] = grid_var(dt, {"units": "s", "long_name": "RK4 time step of the point"})
+    data["n_steps"] = grid_var(n_steps, {"units": "1", "long_name": "RK4 steps"})
+    data["n_nodes"] = grid_var(n_nodes, {"units": "1", "long_name": "lumped nodes incl. bit"})
+    data["history_out_of_range"] = grid_var(clamped, {
+        "units": "1", "long_name": "delay-history look-ups clamped (deep backward rotation)"})
+    if n_time:
+        coords["time"] = ("time", time_axis, {"units": "s", "long_name": "time",
+                                              "standard_name": "time"})
+    ds = xr.Dataset(data, coords=coords)
+    if out.reference:
+        rop = xr.DataArray(by_name["rop"].reshape(shape), coords={d: ds[d] for d in dims},
+                           dims=dims)
+        gain = (rop / rop.sel(out.reference) - 1.0).transpose(*dims)
+        ref = ", ".join(f"{k} = {v!r}" for k, v in out.reference.items())
+        ds["rop_gain"] = (dims, gain.values, {
+            "units": "1", "long_name": f"rate of penetration over that of the point with "
+                                       f"{ref} (same other coordinates), minus 1"})
+    counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
+    ds.attrs.update(provenance_attrs())
+    ds.attrs.update({
+        "title": f"{sweep.name}: {sweep.description}".rstrip(": "),
+        "sweep_name": sweep.name, "sweep_file": sweep.path, "sweep_toml": sweep.text,
+        "sweep_sha256": sweep.sha256, "preset": sweep.preset or "",
+        "solver": (f"RK4 fixed step, requested dt={solver.dt!r} s (per point: variable dt), "
+                   f"t_end={solver.t_end} s, t_transient={solver.t_transient} s, "
+                   f"dt_safety={solver.dt_safety}, history_resolution="
+                   f"{solver.history_resolution}, history_sectors={solver.history_sectors}"),
+        "output": f"traces={','.join(out.traces) or 'none'}, stride={out.stride} steps",
+        "n_points": n,
+        **{f"n_{k}": v for k, v in counts.items()},
+        "t_transient": float(solver.t_transient),  # s: start of the summaries' window
+        "history": history,
+    })
+    return ds
+
+
+def write_results(ds: xr.Dataset, out: str | Path) -> Path:
+    """Write the final file atomically (``io.write_netcdf``), traces as float32."""
+    return write_netcdf(ds, out, float32=True)
+
+
+def read_partial(out: str | Path, sweep) -> xr.Dataset:
+    """The results so far of a running or interrupted sweep, from its journal: the same
+    Dataset as the final file, with ``status = pending`` where no point is on disk yet."""
+    found = read_journal(journal_path(out))
+    return build_dataset(sweep, found.points,
+                         "\n".join(f"{e['time']}: {e['text']}" for e in found.events))
