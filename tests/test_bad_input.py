@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from test_sweep_files import ROOT, edit
-from test_sweep_files import TINY as SWEEP
+from sweep.test_sweep_files import ROOT, edit  # tests/sweep/ (tests/ is on sys.path)
+from sweep.test_sweep_files import TINY as SWEEP
 
 from cpd_sweep import cli
 from cpd_sweep.model.params import make_params

@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from cpd_sweep.cli import main
-from cpd_sweep.study import paper
+from cpd_sweep.study import paper, verdicts
 from cpd_sweep.study.trends import shape_of, turning_index, turning_indices
 
 X = np.linspace(0.0, 1.0, 9)
@@ -54,7 +54,7 @@ def fig11_like(s1_of):
     return ds
 
 
-def verdicts(ds):
+def verdicts_of(ds):
     return {r.claim.text: r.verdict for r in paper.compare(ds)}
 
 
@@ -64,28 +64,28 @@ def test_fig11_claims_reproduced_when_built_in():
     def s1(a, t):
         return {0.0: 0.3 + 0.05 * a, 0.5: 0.1 + 0.01 * (a - 5) ** 2, 1.0: 0.3 - 0.02 * a}[t] \
             if not (a == 5 and t == 1.0) else 0.2
-    got = verdicts(fig11_like(s1))
+    got = verdicts_of(fig11_like(s1))
     for text in ("Ft = 0: S1 rises with Fa", "Ft = 500 N m: S1 falls, then rises with Fa",
                  "Ft = 1000 N m: S1 falls with Fa", "optimum pairs (also abstract, conclusions)",
                  "CPD beats pure axial impact (lower S1)", "Ft = 0 N m: Sa rises with Fa"):
-        assert got[text] == paper.REPRODUCED, text
+        assert got[text] == verdicts.REPRODUCED, text
 
 
 def test_fig11_claims_fail_when_contradicted():
-    got = verdicts(fig11_like(lambda a, t: 0.5 - 0.03 * a + 0.1 * t))  # S1 falls for every Ft
-    assert got["Ft = 0: S1 rises with Fa"] == paper.NOT
+    got = verdicts_of(fig11_like(lambda a, t: 0.5 - 0.03 * a + 0.1 * t))  # S1 falls for every Ft
+    assert got["Ft = 0: S1 rises with Fa"] == verdicts.NOT
     # a falling curve has only the first leg of "falls then rises": not even partly
-    assert got["Ft = 500 N m: S1 falls, then rises with Fa"] == paper.NOT
-    assert got["optimum pairs (also abstract, conclusions)"] == paper.NOT
-    assert got["CPD beats pure axial impact (lower S1)"] == paper.NOT
+    assert got["Ft = 500 N m: S1 falls, then rises with Fa"] == verdicts.NOT
+    assert got["optimum pairs (also abstract, conclusions)"] == verdicts.NOT
+    assert got["CPD beats pure axial impact (lower S1)"] == verdicts.NOT
 
 
 def test_value_claim_tolerances():
-    evaluate = paper.value("S1", 1.52, 0.2)
+    evaluate = verdicts.value("S1", 1.52, 0.2)
     one = xr.Dataset({"S1": ((), 1.6)})
-    assert evaluate(one)[1] == paper.REPRODUCED
-    assert evaluate(one.assign(S1=1.0))[1] == paper.PARTLY       # 0.52 off: within 3 x 0.2
-    assert evaluate(one.assign(S1=0.35))[1] == paper.NOT
+    assert evaluate(one)[1] == verdicts.REPRODUCED
+    assert evaluate(one.assign(S1=1.0))[1] == verdicts.PARTLY       # 0.52 off: within 3 x 0.2
+    assert evaluate(one.assign(S1=0.35))[1] == verdicts.NOT
 
 
 def test_compare_command_reports_missing_studies(tmp_path, capsys):
@@ -113,9 +113,9 @@ def claim(text):
 def test_a_drift_of_small_steps_is_a_trend():
     # +4.7 % in 8 steps of 0.6 %: every step is below the 2 % tolerance, the total is not
     y = 0.116 * (1 + 0.047 * X)
-    assert shape_of(y, paper.trend_tolerance(y)) == "rises"
+    assert shape_of(y, verdicts.trend_tolerance(y)) == "rises"
     wiggle = 0.118 * (1 + 0.004 * np.sin(9 * X))  # 0.8 % up and down: flat
-    assert shape_of(wiggle, paper.trend_tolerance(wiggle)) == "flat"
+    assert shape_of(wiggle, verdicts.trend_tolerance(wiggle)) == "flat"
 
 
 def test_turning_indices_of_an_n_shape():
@@ -123,14 +123,14 @@ def test_turning_indices_of_an_n_shape():
 
 
 def test_shape_claim_partly_only_with_every_claimed_leg():
-    rule = paper.trend("y", "x", "falls then rises")
+    rule = verdicts.trend("y", "x", "falls then rises")
     def on(y):
         return rule(xr.Dataset({"y": ("x", np.asarray(y, float))},
                                coords={"x": np.arange(len(y), dtype=float)}))[1]
-    assert on([3.0, 2.0, 1.0, 2.0, 3.0]) == paper.REPRODUCED
-    assert on([3.0, 2.0, 1.0, 2.0, 1.0]) == paper.PARTLY       # the two legs, then one more
-    assert on([3.0, 2.0, 1.0, 0.5, 0.2]) == paper.NOT          # falls only
-    assert on([1.0, 2.0, 3.0, 2.0, 1.0]) == paper.NOT
+    assert on([3.0, 2.0, 1.0, 2.0, 3.0]) == verdicts.REPRODUCED
+    assert on([3.0, 2.0, 1.0, 2.0, 1.0]) == verdicts.PARTLY       # the two legs, then one more
+    assert on([3.0, 2.0, 1.0, 0.5, 0.2]) == verdicts.NOT          # falls only
+    assert on([1.0, 2.0, 3.0, 2.0, 1.0]) == verdicts.NOT
 
 
 def fig13_like(sa, s1):
@@ -149,24 +149,24 @@ def test_recommended_band_must_beat_every_frequency_outside():
     text = "10-30 Hz recommended (also conclusions)"
     # our fig13: the best (30 Hz) is inside, but 10 and 20 Hz score worse than 40 Hz
     ours = fig13_like([0.183, 0.118, 0.075, 0.140, 0.206], [0.018, 0.065, 0.055, 0.010, 0.007])
-    assert verdicts(ours)[text] == paper.NOT
+    assert verdicts_of(ours)[text] == verdicts.NOT
     good = fig13_like([0.05, 0.04, 0.06, 0.2, 0.3], [0.01, 0.01, 0.01, 0.05, 0.06])
-    assert verdicts(good)[text] == paper.REPRODUCED
+    assert verdicts_of(good)[text] == verdicts.REPRODUCED
 
 
 def test_turn_location_counts():
     text = "S1 over f: rises, then falls, turning at 40 Hz"
     at_20 = fig13_like(np.full(5, 0.1), [0.018, 0.065, 0.055, 0.010, 0.007])
     at_40 = fig13_like(np.full(5, 0.1), [0.01, 0.02, 0.03, 0.05, 0.02])
-    assert verdicts(at_20)[text] == paper.PARTLY  # the right word, the turn at 20 Hz
-    assert verdicts(at_40)[text] == paper.REPRODUCED
+    assert verdicts_of(at_20)[text] == verdicts.PARTLY  # the right word, the turn at 20 Hz
+    assert verdicts_of(at_40)[text] == verdicts.REPRODUCED
     n_text = "Sa over f: rises, falls at 40 Hz, rises again"
-    assert verdicts(fig13_like([0.1, 0.2, 0.3, 0.1, 0.3], np.full(5, 0.01)))[n_text] == \
-        paper.REPRODUCED
-    assert verdicts(fig13_like([0.1, 0.3, 0.1, 0.2, 0.3], np.full(5, 0.01)))[n_text] == \
-        paper.PARTLY  # N-shaped, but its minimum at 30 Hz
-    assert verdicts(fig13_like([0.18, 0.12, 0.075, 0.14, 0.2], np.full(5, 0.01)))[n_text] \
-        == paper.NOT  # falls then rises: the last two legs of an N only
+    assert verdicts_of(fig13_like([0.1, 0.2, 0.3, 0.1, 0.3], np.full(5, 0.01)))[n_text] == \
+        verdicts.REPRODUCED
+    assert verdicts_of(fig13_like([0.1, 0.3, 0.1, 0.2, 0.3], np.full(5, 0.01)))[n_text] == \
+        verdicts.PARTLY  # N-shaped, but its minimum at 30 Hz
+    assert verdicts_of(fig13_like([0.18, 0.12, 0.075, 0.14, 0.2], np.full(5, 0.01)))[n_text] \
+        == verdicts.NOT  # falls then rises: the last two legs of an N only
 
 
 def test_impact_bands_count_only_impact_points():
@@ -177,7 +177,7 @@ def test_impact_bands_count_only_impact_points():
     ds["torsional_band"] = (ds["S1"].dims, band)
     row = next(r for r in paper.compare(ds)
                if r.claim.text == "every impact case is safe (axial and torsional)")
-    assert (row.ours, row.verdict) == ("9 of 14 points", paper.PARTLY)
+    assert (row.ours, row.verdict) == ("9 of 14 points", verdicts.PARTLY)
 
 
 def test_value_of_the_wrong_sign_is_not():
@@ -185,9 +185,9 @@ def test_value_of_the_wrong_sign_is_not():
     def soft(v_min):
         return xr.Dataset({"bit_axial_velocity_min": ("mode", [0.00222, v_min])},
                           coords={"mode": ["none", "cpd"]})
-    assert evaluate(soft(0.0012))[1] == paper.REPRODUCED
-    assert evaluate(soft(0.0022))[1] == paper.PARTLY
-    assert evaluate(soft(-0.0001))[1] == paper.NOT  # 0.0011 off, within 3 tolerances, but < 0
+    assert evaluate(soft(0.0012))[1] == verdicts.REPRODUCED
+    assert evaluate(soft(0.0022))[1] == verdicts.PARTLY
+    assert evaluate(soft(-0.0001))[1] == verdicts.NOT  # 0.0011 off, within 3 tolerances, but < 0
 
 
 def along_mode(axis, values, **vars_by_mode):
@@ -206,9 +206,9 @@ def test_cpd_above_none_rests_on_s1():
     def run(s1):
         ds = along_mode("pipe_length", lengths, Sa=sa, S1=s1)
         return claim(text).evaluate(ds)[1]
-    assert run(([0.3, 0.3, 0.3], [0.03, 0.03, 0.03])) == paper.NOT  # S1 lower: not, not partly
-    assert run(([0.01, 0.01, 0.3], [0.02, 0.005, 0.03])) == paper.PARTLY
-    assert run(([0.01, 0.01, 0.3], [0.02, 0.02, 0.03])) == paper.REPRODUCED
+    assert run(([0.3, 0.3, 0.3], [0.03, 0.03, 0.03])) == verdicts.NOT  # S1 lower: not, not partly
+    assert run(([0.01, 0.01, 0.3], [0.02, 0.005, 0.03])) == verdicts.PARTLY
+    assert run(([0.01, 0.01, 0.3], [0.02, 0.02, 0.03])) == verdicts.REPRODUCED
 
 
 def test_moderate_then_severe_needs_both_stages():
@@ -217,10 +217,10 @@ def test_moderate_then_severe_needs_both_stages():
     def run(none):
         bands = (none, ["safe"] * 4)
         return claim(text).evaluate(along_mode("pipe_length", lengths, torsional_band=bands))[1]
-    assert run(["safe", "moderate", "moderate", "moderate"]) == paper.PARTLY  # never severe
-    assert run(["safe", "moderate", "severe", "severe"]) == paper.REPRODUCED
-    assert run(["safe", "severe", "moderate", "moderate"]) == paper.PARTLY   # the wrong order
-    assert run(["safe", "safe", "moderate", "moderate"]) == paper.NOT
+    assert run(["safe", "moderate", "moderate", "moderate"]) == verdicts.PARTLY  # never severe
+    assert run(["safe", "moderate", "severe", "severe"]) == verdicts.REPRODUCED
+    assert run(["safe", "severe", "moderate", "moderate"]) == verdicts.PARTLY   # the wrong order
+    assert run(["safe", "safe", "moderate", "moderate"]) == verdicts.NOT
 
 
 def test_stick_slip_removed_is_vacuous_without_stick():
@@ -228,9 +228,9 @@ def test_stick_slip_removed_is_vacuous_without_stick():
     def hard(stick_none, stick_cpd):
         return xr.Dataset({"stick_fraction": ("mode", [stick_none, stick_cpd]),
                            "S2": ("mode", [0.0, 0.0])}, coords={"mode": ["none", "cpd"]})
-    assert evaluate(hard(0.0, 0.0))[1] == paper.VACUOUS
-    assert evaluate(hard(0.15, 0.0))[1] == paper.REPRODUCED
-    assert evaluate(hard(0.15, 0.02))[1] == paper.NOT
+    assert evaluate(hard(0.0, 0.0))[1] == verdicts.VACUOUS
+    assert evaluate(hard(0.15, 0.0))[1] == verdicts.REPRODUCED
+    assert evaluate(hard(0.15, 0.02))[1] == verdicts.NOT
 
 
 def hard_traces(v_none, v_cpd, beat=0.002):
@@ -245,17 +245,17 @@ def hard_traces(v_none, v_cpd, beat=0.002):
 def test_rop_gain_by_penetration():
     evaluate = claim("CPD raises the rate of penetration (penetration over 180 s)").evaluate
     v0 = 0.0637 / 30
-    assert evaluate(hard_traces(v0, v0))[1] == paper.NOT      # both V0 T: no gain
-    assert evaluate(hard_traces(v0, 1.046 * v0))[1] == paper.REPRODUCED
-    assert evaluate(hard_traces(v0, 1.02 * v0))[1] == paper.PARTLY
+    assert evaluate(hard_traces(v0, v0))[1] == verdicts.NOT      # both V0 T: no gain
+    assert evaluate(hard_traces(v0, 1.046 * v0))[1] == verdicts.REPRODUCED
+    assert evaluate(hard_traces(v0, 1.02 * v0))[1] == verdicts.PARTLY
 
 
 def test_weak_evidence_is_marked():
-    assert claim("stick-slip frequency").evidence == (paper.FITTED,)
-    assert paper.CONSTRUCTION in claim("CPD vs non-impact: no significant difference in "
+    assert claim("stick-slip frequency").evidence == (verdicts.FITTED,)
+    assert verdicts.CONSTRUCTION in claim("CPD vs non-impact: no significant difference in "
                                        "displacement").evidence
-    assert paper.TARGET in claim("CPD: highest bit speed").evidence
-    assert all(k in paper.EVIDENCE for c in paper.CLAIMS for k in c.evidence)
+    assert verdicts.TARGET in claim("CPD: highest bit speed").evidence
+    assert all(k in verdicts.EVIDENCE for c in paper.CLAIMS for k in c.evidence)
 
 
 def test_a_verdict_that_changes_with_the_setting_is_not_robust(tmp_path):
@@ -271,7 +271,7 @@ def test_a_verdict_that_changes_with_the_setting_is_not_robust(tmp_path):
     optima = rows["optimum pairs (also abstract, conclusions)"]
     assert optima.robust == "robust"
     s1 = rows["Ft = 1000 N m: S1 falls with Fa"]
-    assert s1.verdict == paper.REPRODUCED
+    assert s1.verdict == verdicts.REPRODUCED
     assert s1.robust.startswith("not robust: dt 5e-05 s, window 570-600 s: rises (")
     assert rows["stick-slip frequency"].robust == ""  # not run: nothing to check
     summary = paper.summary(list(rows.values()))
@@ -284,10 +284,10 @@ def test_benefit_grows_needs_a_rising_positive_gain():
     def run(none, cpd):
         return claim(text).evaluate(along_mode("pipe_length", lengths, S1=(none, cpd)))[1]
     cpd = [0.05, 0.05, 0.05, 0.05]
-    assert run([0.1, 0.2, 0.3, 0.4], cpd) == paper.REPRODUCED
-    assert run([0.1, 0.3, 0.2, 0.4], cpd) == paper.PARTLY   # up end to end, not monotone
-    assert run([0.4, 0.3, 0.2, 0.1], cpd) == paper.NOT
-    assert run([0.30, 0.33, 0.32, 0.301], cpd) == paper.NOT  # about constant
+    assert run([0.1, 0.2, 0.3, 0.4], cpd) == verdicts.REPRODUCED
+    assert run([0.1, 0.3, 0.2, 0.4], cpd) == verdicts.PARTLY   # up end to end, not monotone
+    assert run([0.4, 0.3, 0.2, 0.1], cpd) == verdicts.NOT
+    assert run([0.30, 0.33, 0.32, 0.301], cpd) == verdicts.NOT  # about constant
 
 
 def fig12_like(s1_of, sa_of=lambda a, t: 0.05):
@@ -305,16 +305,16 @@ def test_minimum_of_s1_must_move_to_larger_ft():
     grows = fig12_like(lambda a, t: 0.1 + (t - 0.25 - a / 20) ** 2)  # minima 250, 500 N m
     same = fig12_like(lambda a, t: 0.1 + (t - 0.5) ** 2)
     monotone = fig12_like(lambda a, t: 0.1 + 0.1 * t)
-    assert verdicts(grows)[text] == paper.REPRODUCED
-    assert verdicts(same)[text] == paper.NOT
-    assert verdicts(monotone)[text] == paper.NOT
+    assert verdicts_of(grows)[text] == verdicts.REPRODUCED
+    assert verdicts_of(same)[text] == verdicts.NOT
+    assert verdicts_of(monotone)[text] == verdicts.NOT
 
 
 def test_cpd_sa_above_pure_torsional():
     text = "CPD gives higher Sa than pure torsional impact"
-    assert verdicts(fig12_like(lambda a, t: 0.1, lambda a, t: 0.03 + 0.02 * a))[text] == \
-        paper.REPRODUCED
-    assert verdicts(fig12_like(lambda a, t: 0.1, lambda a, t: 0.2 - 0.01 * a))[text] == paper.NOT
+    assert verdicts_of(fig12_like(lambda a, t: 0.1, lambda a, t: 0.03 + 0.02 * a))[text] == \
+        verdicts.REPRODUCED
+    assert verdicts_of(fig12_like(lambda a, t: 0.1, lambda a, t: 0.2 - 0.01 * a))[text] == verdicts.NOT
 
 
 def test_penetration_bounce_and_reverse_rotation_rules():
@@ -324,10 +324,10 @@ def test_penetration_bounce_and_reverse_rotation_rules():
     def two(**v):
         return xr.Dataset({k: ("mode", np.asarray(x, float)) for k, x in v.items()},
                           coords={"mode": ["none", "cpd"]})
-    assert equal(two(penetration=[0.0666, 0.0667]))[1] == paper.REPRODUCED
-    assert equal(two(penetration=[0.0637, 0.0700]))[1] == paper.NOT  # 10 % apart
-    assert bounce(two(bounce_fraction=[0.05, 0.0]))[1] == paper.REPRODUCED
-    assert bounce(two(bounce_fraction=[0.0, 0.0]))[1] == paper.NOT
-    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[10.0, 0.0]))[1] == paper.REPRODUCED
-    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.0, 0.0]))[1] == paper.NOT  # forward
-    assert reverse(two(stick_fraction=[0.0, 0.0], S2=[0.0, 0.0]))[1] == paper.NOT
+    assert equal(two(penetration=[0.0666, 0.0667]))[1] == verdicts.REPRODUCED
+    assert equal(two(penetration=[0.0637, 0.0700]))[1] == verdicts.NOT  # 10 % apart
+    assert bounce(two(bounce_fraction=[0.05, 0.0]))[1] == verdicts.REPRODUCED
+    assert bounce(two(bounce_fraction=[0.0, 0.0]))[1] == verdicts.NOT
+    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[10.0, 0.0]))[1] == verdicts.REPRODUCED
+    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT  # forward
+    assert reverse(two(stick_fraction=[0.0, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT

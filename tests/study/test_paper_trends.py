@@ -19,7 +19,7 @@ import xarray as xr
 from distributed import LocalCluster
 from golden.small_studies import COMPARED, GOLDEN, SMALL_AXES, run_small
 
-from cpd_sweep.study import paper
+from cpd_sweep.study import paper, verdicts
 
 #: per study, the claims (paper.CLAIMS texts) we reproduce and that the small grid can show
 REPRODUCED = {
@@ -56,9 +56,9 @@ def small_results(tmp_path_factory):
 
 @pytest.mark.parametrize("study", sorted(SMALL_AXES))
 def test_reproduced_trends_hold(study, small_results):
-    verdicts = {r.claim.text: (r.verdict, r.ours) for r in paper.compare(small_results[study])}
+    by_text = {r.claim.text: (r.verdict, r.ours) for r in paper.compare(small_results[study])}
     for text in REPRODUCED[study]:
-        assert verdicts[text][0] == paper.REPRODUCED, (text, verdicts[text][1])
+        assert by_text[text][0] == verdicts.REPRODUCED, (text, by_text[text][1])
 
 
 @pytest.mark.parametrize("study", sorted(SMALL_AXES))
