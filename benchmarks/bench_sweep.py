@@ -61,7 +61,7 @@ def kernel_times(sweep, repeats: int) -> list:
     from cpd_sweep.config import merged_params
     from cpd_sweep.model import stability
     from cpd_sweep.model.point import run_point
-    from cpd_sweep.sweep.engine import single_threaded_blas, warm_up
+    from cpd_sweep.sweep.tasks import single_threaded_blas, warm_up
     params = [merged_params(sweep.preset, sweep.grid.overrides(i)) for i in range(sweep.grid.size)]
     out = []
     with single_threaded_blas:  # as in the workers

@@ -233,7 +233,7 @@ def _sweep(args, argv) -> int:
 
 
 def _dry_run(sweep, args) -> int:
-    from cpd_sweep.sweep.engine import _duration
+    from cpd_sweep.sweep.schedule import _duration
     from cpd_sweep.sweep.grid import NS_PER_STATE_STEP, point_costs
     from cpd_sweep.sweep.preflight import available_memory, check_sweep, format_bytes, sweep_memory
     from cpd_sweep.sweep.store import header_for

@@ -19,7 +19,9 @@ from cpd_sweep import cli
 from cpd_sweep.io import OutputError
 from cpd_sweep.lock import lock_path, output_lock
 from cpd_sweep.sweep import engine as sweep_mod
-from cpd_sweep.sweep.engine import IncompleteSweep, execute, run_chunk
+from cpd_sweep.sweep import schedule
+from cpd_sweep.sweep.engine import IncompleteSweep, execute
+from cpd_sweep.sweep.tasks import run_chunk
 from cpd_sweep.sweep.journal import MAGIC, Journal, journal_path, read_journal
 from cpd_sweep.sweep.store import header_for
 from cpd_sweep.sweep.sweepfile import parse_sweep
@@ -207,8 +209,8 @@ def test_an_unreachable_scheduler_fails_fast_and_leaves_nothing_behind(tiny, cap
     f, out = tiny
     assert cli.main([str(f), "-o", str(out), "--scheduler", "tcp://127.0.0.1:1", "-q"]) == 2
     err = capsys.readouterr().err
-    assert f"no dask scheduler answered within {sweep_mod.CONNECT_TIMEOUT_S:g} s" in err
-    assert sweep_mod.CONNECT_TIMEOUT_S <= 10  # dask's own default would be 30 s
+    assert f"no dask scheduler answered within {schedule.CONNECT_TIMEOUT_S:g} s" in err
+    assert schedule.CONNECT_TIMEOUT_S <= 10  # dask's own default would be 30 s
     assert not journal_path(out).exists() and not lock_path(out).exists()
     assert out.read_bytes() == PREVIOUS
     assert cli.main([str(f), "-o", str(out), "-q"]) == 0  # a clean run, no --fresh needed

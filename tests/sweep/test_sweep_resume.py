@@ -11,7 +11,8 @@ import xarray as xr
 from test_sweep_files import TINY, edit
 
 from cpd_sweep import cli
-from cpd_sweep.sweep.engine import execute, run_chunk
+from cpd_sweep.sweep.engine import execute
+from cpd_sweep.sweep.tasks import run_chunk
 from cpd_sweep.sweep.store import Journal, header_for, journal_path, read_journal
 from cpd_sweep.sweep.sweepfile import parse_sweep
 

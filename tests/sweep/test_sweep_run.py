@@ -107,7 +107,7 @@ def test_a_failing_point_is_flagged_and_its_neighbours_are_unaffected(tmp_path):
 
 
 def test_a_non_finite_point_is_flagged(tmp_path, monkeypatch):
-    import cpd_sweep.sweep.engine as sweep_mod
+    import cpd_sweep.sweep.tasks as sweep_mod  # where the points are run
     real = sweep_mod.run_point
 
     def blows_up_at_30_hz(p, solver, output):

@@ -1,0 +1,118 @@
+"""The work of one dask task: grid points run into journal records (a failing point becomes a
+record, never an exception), with BLAS held to one thread while sweep work runs, and the
+kernels' warm-up. Module-level functions, so that tasks pickle by reference.
+"""
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from cpd_sweep.config import merged_params
+from cpd_sweep.model.metrics import SUMMARY_NAMES
+from cpd_sweep.model.point import run_point
+from cpd_sweep.model.solver import Output, Solver, Status
+from cpd_sweep.model.stability import remember_limits
+from cpd_sweep.sweep.journal import PointRecord, PointStatus
+
+
+class _SingleThreadedBlas(contextlib.ContextDecorator):
+    """Context manager (and decorator): BLAS held to one thread in this process while any sweep
+    work runs in it (the driver's :func:`execute`, a task), restored when the last one leaves. The stability
+    limit's eigenvalues of small matrices are up to 10x slower multithreaded (2 cores, 81 nodes,
+    under load), and the thread count could change their rounding, hence ``dt = "auto"``. The
+    BLAS setting is process-wide, so overlapping users (threads) are counted, not nested."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._users = 0
+        self._limiter = None
+
+    def __enter__(self):
+        with self._lock:
+            if self._users == 0:
+                self._limiter = threadpool_limits(limits=1, user_api="blas")
+            self._users += 1
+
+    def __exit__(self, *exc):
+        with self._lock:
+            self._users -= 1
+            if self._users == 0:
+                self._limiter.restore_original_limits()
+                self._limiter = None
+
+
+single_threaded_blas = _SingleThreadedBlas()
+
+
+def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
+              trace_rows: tuple, limits: dict | None = None, start_state=None) -> list:
+    """Run grid points (the dask task); a failing point becomes a record, never an exception.
+
+    Parameters
+    ----------
+    points : list of (flat grid index, parameter overrides), validated by the driver
+    preset : str or None; solver, output : Solver, Output (trace stride in steps)
+    trace_rows : rows of ``RunResult.traces`` to return as float32, besides the time row [s]
+    limits : stability limits the driver solved already (``stability.known_limits``)
+    start_state : state.State of ``[initial] from_file``, for the points with initial_state
+        "file"
+
+    Returns
+    -------
+    list of PointRecord
+    """
+    with single_threaded_blas:
+        remember_limits(limits or {})
+        return [_point_record(index, overrides, preset, solver, output, trace_rows,
+                              start_state) for index, overrides in points]
+
+
+def _point_record(index, overrides, preset, solver, output, trace_rows,
+                  start_state=None) -> PointRecord:
+    """One grid point run into its record; a failure becomes a ``failed`` record.
+    ``start_state`` is used by the points whose ``initial_state`` is ``"file"``."""
+    start = time.perf_counter()
+    try:
+        p = merged_params(preset, overrides)
+        if p.initial_state == "file":
+            r = run_point(p, solver, output, start_state)
+        else:
+            r = run_point(p, solver, output)
+    except Exception as exc:  # any failure of one point must not stop the sweep
+        return PointRecord(index, PointStatus.failed, f"{type(exc).__name__}: {exc}",
+                           _nan_summary(), elapsed=time.perf_counter() - start)
+    bad = r.status != Status.ok
+    msg = ["the state diverged (non-finite or blown up); the run stopped there"] if bad else []
+    if r.history_out_of_range:
+        msg.append(f"delay history clamped {r.history_out_of_range} times")
+    has = bool(trace_rows) and r.traces.shape[1] > 0
+    return PointRecord(
+        index, PointStatus.non_finite if bad else PointStatus.ok, "; ".join(msg), r.summary,
+        r.traces[0].copy() if has else None,
+        r.traces[list(trace_rows)].astype("float32") if has else None, r.dt, r.n_steps,
+        r.n_nodes, r.history_out_of_range, time.perf_counter() - start)
+
+
+def _nan_summary():
+    return np.full(len(SUMMARY_NAMES), np.nan)
+
+
+def warm_up() -> float:
+    """Compile (or load from the disk cache) the kernels with one tiny run; seconds taken.
+
+    Called in the driver before any task starts, and on each distributed worker one after the
+    other: concurrent first compiles of the same cached function race on the cache files.
+    """
+    start = time.perf_counter()
+    # An 80-element pipe-only string: the size of the usual strings, so the first real point
+    # does not pay the process's first eigenvalue problem of that size (LAPACK workspace, page
+    # faults), yet a string no shipped sweep uses, so no point's own work is done here.
+    p = merged_params(None, {"pipe_length": 2000.0, "collar_length": 0.0,
+                             "element_length": 25.0})
+    with single_threaded_blas:
+        run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
+    return time.perf_counter() - start
