@@ -4,10 +4,9 @@
 the output's lock, creates or continues the journal only once the scheduler answers, fans the
 points out (:mod:`cpd_sweep.sweep.schedule`; each task is
 :func:`~cpd_sweep.sweep.tasks.run_chunk`), streams finished records into the journal, and
-writes the results file atomically. Every
-scheduler runs the same function on the same inputs, so the numbers are identical bit for bit
-(no fast-math in the kernels; BLAS, used by the stability limit, held to one thread so its
-rounding cannot depend on the scheduler).
+writes the results file atomically. Every scheduler runs the same function on the same inputs,
+so the numbers are identical bit for bit (no fast-math in the kernels; BLAS, used by the
+stability limit, held to one thread so its rounding cannot depend on the scheduler).
 """
 from __future__ import annotations
 
