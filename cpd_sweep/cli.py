@@ -292,7 +292,8 @@ def _listed(values, head: int = 6, tail: int = 3) -> str:
 
 
 def _calibrate(args) -> int:
-    from cpd_sweep.study.calibrate import calibrate, load_calibration
+    from cpd_sweep.study.calibrate import calibrate
+    from cpd_sweep.study.calibration_file import load_calibration
     from cpd_sweep.sweep.sweepfile import check_scheduler
     try:
         check_scheduler(args.scheduler, "--scheduler")

@@ -12,12 +12,8 @@ from cpd_sweep.config import merged_params
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Solver
-from cpd_sweep.study.calibrate import (
-    calibrate,
-    latin_hypercube,
-    parse_calibration,
-    round_sweep_text,
-)
+from cpd_sweep.study.calibrate import calibrate, latin_hypercube, round_sweep_text
+from cpd_sweep.study.calibration_file import parse_calibration
 from cpd_sweep.sweep.sweepfile import parse_sweep
 
 TRUE = {"wear_flat_length": 1.5e-3, "intrinsic_specific_energy": 70e6}
