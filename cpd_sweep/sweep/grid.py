@@ -255,8 +255,7 @@ def point_costs(grid: Grid, preset: str | None, solver, exact: bool = True) -> C
     cheap estimate used for chunk sizes: the requested ``dt``, or for ``dt = "auto"`` the
     first group's step for all.
     """
-    from cpd_sweep.model.chain import build_chain  # heavy-ish imports only when costs are asked
-    from cpd_sweep.model.point import resolve_dt
+    from cpd_sweep.model.plan import plan_point, step_count  # heavy-ish: only when priced
 
     index, count = cost_groups(grid, solver)
     n = index.size
@@ -266,21 +265,19 @@ def point_costs(grid: Grid, preset: str | None, solver, exact: bool = True) -> C
     fallback = None
     for g, point in enumerate(index.tolist()):
         p = merged_params(preset, grid.overrides(point), prefix="")
-        chain = build_chain(p)
-        states[g] = 4 * chain.n_nodes
         if exact or (solver.dt == "auto" and fallback is None):
-            try:
-                dt = resolve_dt(p, chain, solver)
-            except ValueError as exc:
-                dt = str(exc)
+            plan = plan_point(p, solver)
+            dt = plan.error or plan.dt
             fallback = dt if isinstance(dt, float) else fallback
         else:
+            plan = plan_point(p)
             dt = float(solver.dt) if solver.dt != "auto" else fallback
+        states[g] = plan.n_states
         if isinstance(dt, str):
             errors[point] = dt
             continue
         if dt is None:  # auto dt and the first point failed: any positive guess will do
             dt = solver.t_end / 1e5
         dts[g] = dt
-        steps[g] = math.ceil(solver.t_end / dt - 1e-9)
+        steps[g] = step_count(solver.t_end, dt)
     return Costs(index, count, steps, states, dts, errors)

@@ -20,9 +20,8 @@ import tempfile
 from pathlib import Path
 
 from cpd_sweep.config import merged_params
-from cpd_sweep.model.chain import build_chain
 from cpd_sweep.model.outputs import N_TRACES
-from cpd_sweep.model.point import resolve_dt
+from cpd_sweep.model.plan import plan_point
 from cpd_sweep.model.solver import check_output, check_solver
 from cpd_sweep.sweep.grid import cost_groups
 from cpd_sweep.sweep.store import header_for
@@ -111,10 +110,11 @@ def check_run(p, solver, output) -> float:
     stability limit); return its step [s]."""
     check_solver(solver)
     check_output(output)
-    chain = build_chain(p)
-    _check_eigen_memory(p, chain.n_nodes)
-    dt = resolve_dt(p, chain, solver)
-    n_steps = math.ceil(solver.t_end / dt - 1e-9)
+    _check_eigen_memory(p, plan_point(p).n_nodes)
+    plan = plan_point(p, solver)
+    if plan.error:
+        raise ValueError(plan.error)
+    dt, n_steps = plan.dt, plan.n_steps
     n_out = n_steps // output.stride + 1 if output.stride > 0 else 0
     check_memory(8.0 * N_TRACES * n_out, f"solver.t_end = {solver.t_end!r} s",
                  f"the traces ({N_TRACES} x {n_out} samples at dt = {dt:.3g} s, "
@@ -139,7 +139,7 @@ def sweep_memory(sweep, compute) -> tuple[int, int]:
     n_nodes = 0
     for index in cost_groups(grid, sweep.solver)[0].tolist():  # one point per string
         p = merged_params(sweep.preset, grid.overrides(index), prefix="")
-        n_nodes = max(n_nodes, build_chain(p).n_nodes)
+        n_nodes = max(n_nodes, plan_point(p).n_nodes)
         _check_eigen_memory(p, n_nodes)
     n_time = header_for(sweep)["n_time"]
     k = len(output.traces)

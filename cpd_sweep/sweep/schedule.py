@@ -44,15 +44,11 @@ def prime_limits(sweep: Sweep, todo: list) -> dict:
     says whether there is anything to prime for."""
     if not todo:
         return {}
-    from cpd_sweep.model.chain import build_chain
-    from cpd_sweep.model.point import resolve_dt
+    from cpd_sweep.model.plan import plan_point
     before = len(known_limits())
     for index in cost_groups(sweep.grid, sweep.solver)[0].tolist():  # one point per string
         p = merged_params(sweep.preset, sweep.grid.overrides(index), prefix="")
-        try:
-            resolve_dt(p, build_chain(p), sweep.solver)
-        except ValueError:  # the point fails in its task, with its own message
-            pass
+        plan_point(p, sweep.solver)  # a rejected step fails in its task, with its own message
         if len(known_limits()) - before > MAX_PRIMED_LIMITS:
             return {}
     return known_limits()
