@@ -4,9 +4,10 @@ Tables: ``[sweep]`` (name, description, preset), ``[params]`` (overrides of the 
 ``[axes]`` (one entry per output dimension), ``[solver]``, ``[output]`` (summary, traces,
 stride, reference), ``[compute]`` (scheduler, workers, chunk_size), an optional
 ``[severity]`` grading table and an optional ``[initial]`` (``from_file``, ``point``: every
-point with ``initial_state = "file"`` starts from that saved state, as a case file does). Every unknown key, empty axis or impossible value raises
-``ValueError`` naming its key path, and every grid point's parameters are validated, before
-anything is compiled or run.
+point with ``initial_state = "file"`` starts from that saved state, as a case file does). The
+axes are parsed by :mod:`cpd_sweep.sweep.axes`. Every unknown key, empty axis or impossible
+value raises ``ValueError`` naming its key path, and every grid point's parameters are
+validated, before anything is compiled or run.
 """
 from __future__ import annotations
 
@@ -14,8 +15,6 @@ import hashlib
 import re
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from cpd_sweep.config import (
     check_preset,
@@ -28,28 +27,19 @@ from cpd_sweep.config import (
 from cpd_sweep.model.grading import SeverityTable, load_table
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.outputs import TRACE_NAMES
-from cpd_sweep.model.params import FIELDS, check_keys, check_value, suggest
+from cpd_sweep.model.params import check_keys, suggest
 from cpd_sweep.model.point import check_start
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.model.state import State, read_state
-from cpd_sweep.sweep.grid import Axis, Grid, field_of, same_parameter, validate_points
+from cpd_sweep.sweep.axes import MAX_POINTS, parse_axes
+from cpd_sweep.sweep.grid import Grid, validate_points
 
 TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial")
 HEAD_KEYS = ("name", "description", "preset")
 OUTPUT_KEYS = ("summary", "traces", "stride", "reference")
 COMPUTE_KEYS = ("scheduler", "workers", "chunk_size")
 SCHEDULERS = ("distributed", "synchronous", "threads", "processes")
-RANGE_KEYS = ("start", "stop", "num")
-# Grids above this many points are refused (``--max-points`` / ``max_points=`` raise it): a
-# point costs the driver about 1 kB of journal and result arrays besides its traces, and every
-# point is listed once when the run starts.
-MAX_POINTS = 10 ** 6
-AXIS_KEYS = ("values", "labels", "tie") + RANGE_KEYS
 TRACEABLE = TRACE_NAMES[1:]  # row 0 is time, always the coordinate
-# Names a label axis may not take: they are variables of the results file.
-RESERVED = set(SUMMARY_NAMES) | set(TRACE_NAMES) | set(FIELDS) | {
-    "status", "message", "dt", "n_steps", "n_nodes", "history_out_of_range", "rop_gain",
-    "axial_level", "torsional_level", "axial_band", "torsional_band", "rotary_speed_rpm"}
 
 
 @dataclass(frozen=True)
@@ -97,7 +87,6 @@ class Sweep:
     start: State | None = None  # the saved state of [initial] from_file
 
 
-
 def is_address(s: str) -> bool:
     """True for a dask scheduler address: ``tcp://host:port`` or ``host:port``."""
     return "://" in s or re.fullmatch(r"[\w.\-]+:\d+", s) is not None
@@ -108,139 +97,6 @@ def check_scheduler(value, key: str = "compute.scheduler") -> None:
     if not isinstance(value, str) or not (value in SCHEDULERS or is_address(value)):
         raise ValueError(f"{key} = {value!r}: must be one of {', '.join(SCHEDULERS)} or a "
                          "scheduler address tcp://host:port")
-
-
-def _values(spec, where: str, max_points: int = MAX_POINTS) -> list:
-    """An axis's values: a list, or a ``{start, stop, num}`` table (inclusive linspace) of at
-    most ``max_points`` values (checked before anything is allocated)."""
-    if isinstance(spec, dict):
-        check_keys(spec, RANGE_KEYS, where + ".")
-        missing = [k for k in RANGE_KEYS if k not in spec]
-        if missing:
-            raise ValueError(f"{where}: a range needs start, stop and num; missing "
-                             f"{', '.join(missing)}")
-        num = spec["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise ValueError(f"{where}.num = {num!r}: must be a whole number >= 1")
-        if num > max_points:
-            raise ValueError(f"{where}.num = {num!r}: more values than the grid may have points "
-                             f"({max_points}, --max-points; max_points= in Python)")
-        for k in ("start", "stop"):
-            if isinstance(spec[k], bool) or not isinstance(spec[k], (int, float)) \
-                    or not np.isfinite(spec[k]):
-                raise ValueError(f"{where}.{k} = {spec[k]!r}: must be a finite number")
-        return [float(v) for v in np.linspace(spec["start"], spec["stop"], num)]
-    if not isinstance(spec, list):
-        raise ValueError(f"{where}: must be a list of values or a {{start, stop, num}} table")
-    if not spec:
-        raise ValueError(f"{where}: empty axis; give at least one value")
-    return list(spec)
-
-
-def _checked(name: str, values: list, where: str) -> list:
-    f = field_of(name)
-    return [check_value(f"{where}[{i}]", f, v) for i, v in enumerate(values)]
-
-
-def _parse_axis(name: str, spec, where: str, max_points: int) -> Axis:
-    shorthand = not isinstance(spec, dict)  # `name = [...]`: errors name `axes.<name>`
-    if shorthand:
-        spec = {"values": spec}
-    labelled = "labels" in spec
-    if labelled:
-        if field_of(name) is not None:
-            raise ValueError(f"{where}: {name!r} is a parameter; a parameter axis takes "
-                             "values = [...] or {start, stop, num}, not labels")
-        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in RESERVED:
-            raise ValueError(f"{where}: a label axis needs a plain name that is not a "
-                             "parameter or output variable (e.g. mode)")
-        for k in ("values", "tie") + RANGE_KEYS:
-            if k in spec:
-                raise ValueError(f"{where}.{k}: a label axis takes labels and zipped "
-                                 "parameters only")
-        coord = _values(spec["labels"], where + ".labels", max_points)
-        if not all(isinstance(v, str) and v for v in coord):
-            raise ValueError(f"{where}.labels: must be non-empty strings")
-    else:
-        if field_of(name) is None:
-            raise ValueError(f"{where}: unknown parameter{suggest(name, list(FIELDS))}; "
-                             "(for a label axis give labels = [...] and zipped parameters)")
-        if name in ("sections", "lumped"):
-            raise ValueError(f"{where}: {name} cannot be swept; sweep pipe_length etc.")
-        ranged = [k for k in RANGE_KEYS if k in spec]
-        if "values" in spec and ranged:
-            raise ValueError(f"{where}: give values or {{start, stop, num}}, not both")
-        if "values" in spec:
-            raw = _values(spec["values"], where if shorthand else where + ".values", max_points)
-        elif ranged:
-            raw = _values({k: spec[k] for k in RANGE_KEYS if k in spec}, where, max_points)
-        else:
-            raise ValueError(f"{where}: needs values = [...], {{start, stop, num}} or labels")
-        coord = _checked(name, raw, where)
-    sets = {} if labelled else {name: coord}
-    for key, val in spec.items():
-        if key in AXIS_KEYS:
-            continue
-        if field_of(key) is None or key in ("sections", "lumped"):
-            raise ValueError(f"{where}.{key}: unknown key{suggest(key, list(FIELDS))}; an axis "
-                             f"takes {', '.join(AXIS_KEYS)} and zipped parameter lists")
-        zipped = _checked(key, _values(val, f"{where}.{key}", max_points), f"{where}.{key}")
-        if len(zipped) != len(coord):
-            raise ValueError(f"{where}.{key}: has {len(zipped)} values, the axis has "
-                             f"{len(coord)}; zipped lists go along the axis one to one")
-        sets[key] = zipped
-    tie = spec.get("tie", {})
-    if not isinstance(tie, dict):
-        raise ValueError(f"{where}.tie: must be a table, e.g. tie = {{contact_stress = "
-                         f"{name!r}}}")
-    for key, rule in tie.items():
-        f = field_of(key)
-        if f is None or f.choices is not None or field_of(name).choices is not None:
-            raise ValueError(f"{where}.tie.{key}: can only tie a numeric parameter to a "
-                             f"numeric axis{suggest(key, list(FIELDS))}")
-        if rule == name:
-            factor = 1.0
-        elif isinstance(rule, (int, float)) and not isinstance(rule, bool):
-            factor = float(rule)
-        else:
-            raise ValueError(f"{where}.tie.{key} = {rule!r}: must be {name!r} (equal to the "
-                             "axis value) or a number (a factor on the axis value)")
-        # factor 1 copies the value exactly (x * 1.0 == x in IEEE arithmetic)
-        sets[key] = _checked(key, [v * factor for v in coord], f"{where}.tie.{key}")
-    if not sets:
-        raise ValueError(f"{where}: a label axis must set at least one parameter")
-    if len(set(coord)) != len(coord):
-        raise ValueError(f"{where}: repeated value; coordinates must be unique")
-    order = list(range(len(coord)))
-    if not labelled and field_of(name).choices is None:
-        order = sorted(order, key=lambda i: coord[i])  # numeric axes ascending
-    return Axis(name, tuple(coord[i] for i in order),
-                {k: tuple(v[i] for i in order) for k, v in sets.items()},
-                "label" if labelled else "parameter")
-
-
-def _parse_axes(table, base: dict, max_points: int = MAX_POINTS) -> tuple:
-    if not isinstance(table, dict) or not table:
-        raise ValueError("axes: needs at least one axis (a case file runs a single point)")
-    owner = {same_parameter(k): f"params.{k}" for k in base}
-    axes = []
-    for name, spec in table.items():
-        axis = _parse_axis(name, spec, f"axes.{name}", max_points)
-        for key in axis.sets:
-            where = f"axes.{name}" + ("" if key == name else f".{key}")
-            if same_parameter(key) in owner:
-                raise ValueError(f"{where}: {key} is already set by {owner[same_parameter(key)]}"
-                                 "; set each parameter in one place")
-            owner[same_parameter(key)] = where
-        axes.append(axis)
-        size = int(np.prod([len(a) for a in axes], dtype=object))
-        if size > max_points:  # before the next axis is even read
-            shape = " x ".join(f"{a.name} {len(a)}" for a in axes)
-            more = " x ..." if len(axes) < len(table) else ""
-            raise ValueError(f"axes: the grid has {size} points ({shape}{more}), more than the "
-                             f"limit of {max_points} (--max-points N on the command line, "
-                             "max_points=N in Python)")
-    return tuple(axes)
 
 
 def _parse_output(table, grid: Grid) -> SweepOutput:
@@ -326,7 +182,7 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
     base = doc.get("params", {})
     from_file, point = parse_initial(doc.get("initial"), base)
     merged_params(preset, base)  # [params] alone, so its errors name params.<key>
-    axes = _parse_axes(doc.get("axes"), base, max_points)
+    axes = parse_axes(doc.get("axes"), base, max_points)
     if (from_file is not None and "initial_state" not in base
             and not any("initial_state" in a.sets for a in axes)):
         base = dict(base, initial_state="file")  # [initial] alone: every point from the file
