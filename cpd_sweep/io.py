@@ -74,10 +74,12 @@ def clear_temporaries(out: str | Path) -> None:
 
 
 def encoding_for(ds: xr.Dataset, float32: bool = False) -> dict:
-    """zlib compression for every variable; float32 for time-dependent floats if asked."""
+    """zlib compression for every numeric array; float32 for time-dependent floats if asked.
+    Strings stay uncompressed: HDF5 cannot filter variable-length strings, and netCDF4 < 1.7
+    refuses the request ("Filter error") where newer versions drop it silently."""
     enc = {}
     for name, var in ds.variables.items():
-        e = {"zlib": True, "complevel": 4} if var.ndim > 0 else {}
+        e = {"zlib": True, "complevel": 4} if var.ndim > 0 and var.dtype.kind in "fiub" else {}
         if float32 and "time" in var.dims and name != "time" and var.dtype.kind == "f":
             e["dtype"] = "float32"
         if var.dtype.kind in "iu":

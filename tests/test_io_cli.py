@@ -130,3 +130,15 @@ def test_result_files_get_the_usual_permissions(tmp_path):
     finally:
         os.umask(old)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+def test_strings_are_written_uncompressed_and_numbers_compressed():
+    # HDF5 cannot filter variable-length strings; netCDF4 < 1.7 (the declared floor is 1.6)
+    # refuses the request with "Filter error" on every sweep file's band labels
+    from cpd_sweep.io import encoding_for
+    ds = xr.Dataset({"axial_band": ("point", np.array(["safe", "severe"], dtype=object)),
+                     "label": ("point", np.array(["a", "b"])),
+                     "Sa": ("point", np.array([0.1, 0.2]))})
+    enc = encoding_for(ds)
+    assert "zlib" not in enc["axial_band"] and "zlib" not in enc["label"]
+    assert enc["Sa"]["zlib"] is True
