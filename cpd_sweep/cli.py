@@ -56,10 +56,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _error(args, exc) -> int:
-    """Print ``error: <input file>: <message>`` (``error: <path>: ...`` for a problem with
-    another path, e.g. the output), and return the exit code of bad input, 2."""
+    """Print ``error: <input file>: <message>`` (``error: <message>`` for a problem with another
+    path, whose message names it: a bad output path, a lock held, a full disk), and return the
+    exit code of bad input, 2."""
+    from cpd_sweep.io import OutputError
     from cpd_sweep.sweep.preflight import PathError
-    where = "" if isinstance(exc, PathError) else f"{args.file}: "
+    where = "" if isinstance(exc, (PathError, OutputError)) else f"{args.file}: "
     print(f"error: {where}{exc}", file=sys.stderr)
     return 2
 
@@ -170,8 +172,7 @@ def _case(args) -> int:
     try:
         ds = run_case(case, out, source=args.file)
     except OutputError as exc:  # the output is the input, is being written, or the disk is full
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return _error(args, exc)
     status = int(ds["status"])
     print(f"{case.name}: status {ds['status'].attrs['flag_meanings'].split()[status]}, "
           f"dt {ds.attrs['dt']:.3g} s, {ds.sizes['time']} samples, "
@@ -180,7 +181,6 @@ def _case(args) -> int:
 
 
 def _sweep(args, argv) -> int:
-    from cpd_sweep.io import OutputError
     from cpd_sweep.sweep.engine import IncompleteSweep, execute
     from cpd_sweep.sweep.sweepfile import MAX_POINTS, check_scheduler, load_sweep
     try:
@@ -202,9 +202,6 @@ def _sweep(args, argv) -> int:
                       chunk_size=chunk_size, resume=args.resume, fresh=args.fresh,
                       quiet=args.quiet,
                       command="python -m cpd_sweep " + " ".join(map(shlex.quote, argv)))
-    except OutputError as exc:  # about the output (lock, disk full, -o): it names the file
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
     except IncompleteSweep as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
