@@ -33,12 +33,13 @@ from cpd_sweep.model.solver import Output, Solver  # noqa: E402
 
 
 def per_point(rpms) -> dict:
-    times, parts = [], {"collocation": [], "newton": [], "counts": []}
+    times, cpu, parts = [], [], {"collocation": [], "newton": [], "counts": []}
     for rpm in rpms:
         params = merged_params("paper", {"rotary_speed_rpm": float(rpm)})
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         cpd_sweep.stability_roots(params, count=6)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         model = linear_model(params)  # the parts, timed apart on the same point
         poles, residues = model.poles()
         t0 = time.perf_counter()
@@ -53,16 +54,18 @@ def per_point(rpms) -> dict:
         parts["counts"].append(t3 - t2)
         del lam
     return {"first_ms": 1e3 * times[0], "median_ms": 1e3 * float(np.median(times[1:])),
+            "median_cpu_ms": 1e3 * float(np.median(cpu[1:])),
             **{f"{k}_ms": 1e3 * float(np.median(v[1:])) for k, v in parts.items()}}
 
 
 def time_domain(sim_seconds: float) -> dict:
     params = merged_params("paper", {})
     cpd_sweep.simulate(params, Solver(dt=1e-4, t_end=0.1), Output(stride=0))  # compile/load
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     cpd_sweep.simulate(params, Solver(dt=1e-4, t_end=sim_seconds), Output(stride=0))
-    wall = time.perf_counter() - t0
-    return {"simulated_s": sim_seconds, "wall_s": wall, "per_600s_point_s": wall * 600 / sim_seconds}
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"simulated_s": sim_seconds, "wall_s": wall, "per_600s_point_s": wall * 600 / sim_seconds,
+            "per_600s_point_cpu_s": cpu * 600 / sim_seconds}
 
 
 def main(argv=None) -> int:
@@ -78,10 +81,12 @@ def main(argv=None) -> int:
     print("| quantity | value |\n|---|---|")
     for key, val in (("stability_roots, first point (chain eigenproblem) [ms]", roots_res["first_ms"]),
                      ("stability_roots per point, median [ms]", roots_res["median_ms"]),
+                     ("  the same in CPU time (process_time) [ms]", roots_res["median_cpu_ms"]),
                      ("  collocation eigenproblem (N = 32, size 356) [ms]", roots_res["collocation_ms"]),
                      ("  Newton [ms]", roots_res["newton_ms"]),
                      ("  two argument-principle counts, twice each [ms]", roots_res["counts_ms"]),
                      ("time-domain run, 600 s at dt = 1e-4 s (extrapolated) [s]", sim["per_600s_point_s"]),
+                     ("  the same in CPU time [s]", sim["per_600s_point_cpu_s"]),
                      ("50 x 50 map on 2 processes (extrapolated) [s]", out["map_50x50_2cores_s"]),
                      ("speed-up per point", out["speedup_per_point"])):
         print(f"| {key} | {val:.4g} |")

@@ -9,10 +9,11 @@ Three steps (docs/model.md, "Linear stability of steady drilling", defends them)
 2. **Polish**: Newton on the exact characteristic function ``D(s)`` of
    :mod:`cpd_sweep.model.linear` (receptances by tridiagonal elimination), to round-off.
 3. **Count**: the zeros of ``D`` right of a vertical line ``Re s = sigma`` by the argument
-   principle. ``D = 1 + E H`` with ``|E| <= 1 + exp(-sigma tau0)`` and ``|H(s)| <= sum_k |h_k| /
-   |s - lam_k|`` (modal expansion), so outside a box whose height and width exceed the chain's
-   eigenvalues by ``2 |E|max sum |h_k|`` the value stays in the disc ``|D - 1| <= 1/2``: no zero
-   there, and the winding along the box's top, bottom and right edges is read from their ends.
+   principle. ``D = 1 + E H`` with ``|E| <= 1 + exp(-sigma tau0)`` and, from the modal
+   expansion with ``sum_k h_k = 0``, ``|H(s)| <= sum_k |h_k lam_k| / (|s| |s - lam_k|)``, so outside
+   a box where ``|s| dist(s, lam) >= 2 |E|max sum |h_k lam_k|`` the value stays in the disc
+   ``|D - 1| <= 1/2``: no zero there, and the winding along the box's top, bottom and right
+   edges is read from their ends.
    Only the left edge is sampled (its upper half: ``D(conj s) = conj D(s)``). The count is
    ``winding + poles`` (the chain eigenvalues inside), repeated on a sampling twice as fine.
    If the polished roots do not account for every counted zero, the collocation is refined.
@@ -132,10 +133,15 @@ def count_zeros(model: LinearModel, line: float, poles, residues, known=(), refi
     """Zeros of ``D`` with ``Re s > line`` by the argument principle (module docstring).
     ``known`` points (roots found) cluster the samples; ``refine`` divides every spacing."""
     tau = model.tau0
+    # G(s) ~ 1/(m_b s^2) (a force moves a position: sum_k h_k = 0), so
+    # H(s) = sum_k h_k lam_k / (s (s - lam_k)) and |E H| <= e_max B / (|s| dist) <= 1/2 where
+    # |s| dist >= 2 e_max B, B = sum |h_k lam_k|
     e_max = 1.0 + np.exp(-line * tau)
-    margin = 2.0 * e_max * float(np.sum(np.abs(residues)))
-    top = float(np.max(np.abs(poles.imag), initial=0.0)) + margin + 1.0 / tau
-    right = max(line, float(np.max(poles.real, initial=line))) + margin + 1.0 / tau
+    b2 = 2.0 * e_max * float(np.sum(np.abs(residues * poles)))
+    m_im = float(np.max(np.abs(poles.imag), initial=0.0))
+    m_re = float(np.max(poles.real, initial=0.0))
+    top = 0.5 * m_im + np.sqrt(0.25 * m_im ** 2 + b2) + 1.0 / tau
+    right = max(0.5 * m_re + np.sqrt(0.25 * m_re ** 2 + b2), line) + 1.0 / tau
     singular = np.concatenate([poles, np.asarray(known, dtype=complex)])
     w = _edge_samples(line, top, tau, singular, refine)
     s = line + 1j * w
