@@ -350,8 +350,8 @@ def _time_span(text: str):
 
 def _plot(args) -> int:
     try:
-        from cpd_sweep.study.plots import plot_file
-        out = plot_file(args.file, args.output, _time_span(args.time))
+        from cpd_sweep.study.regime_plots import plot_any  # regime maps, else plots.plot_file
+        out = ", ".join(map(str, plot_any(args.file, args.output, _time_span(args.time))))
     except ImportError as exc:
         print(f"error: plotting needs matplotlib (pip install -e '.[plot]'): {exc}",
               file=sys.stderr)

@@ -1,0 +1,151 @@
+"""Regimes of sweep points, the fraction of starts that stick, and how long a stick-slip takes
+to go after the CPD tool switches on (issue 11, items 4-5; docs/validation.md, "Does CPD
+remove a developed stick-slip?").
+
+The classification is one small function, :func:`classify`. Today it reads the summary
+``stick_fraction`` (share of the window with ``|bit rotary speed| < 0.1 rad s-1``): a point
+whose bit sticks at all in the window is stick-slip (:func:`classify_by_stick`). A results
+file that carries a ``regime`` summary with CF flags (``flag_values``, ``flag_meanings``) is
+classified by it instead (:func:`classify_by_flags`), so the plots and tables of this module
+take the richer regimes without change once the kernel writes them.
+
+Pure post-processing of xarray Datasets: no simulation, no plotting.
+"""
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+STICK_THRESHOLD = 0.1  # rad s-1, the kernel's stick threshold (model/metrics.py)
+NO_STICK, STICK_SLIP = "no stick-slip", "stick-slip"
+UNKNOWN = "unknown"  # the point failed, went non-finite or is pending
+STICK_CLASSES = (NO_STICK, STICK_SLIP)
+# Class names that count as "the start sticks" in :func:`fraction_sticking`; a regime summary
+# whose meanings contain "stick" counts there too.
+STICKING = (STICK_SLIP,)
+
+
+def _ok(ds: xr.Dataset) -> xr.DataArray:
+    """True where the point ended ok (every point of a file without ``status``)."""
+    if "status" not in ds:
+        return xr.full_like(ds["stick_fraction"], True, dtype=bool)
+    return ds["status"] == 0
+
+
+def classify_by_stick(ds: xr.Dataset) -> xr.DataArray:
+    """Class name per point from ``stick_fraction``: ``stick-slip`` where it is > 0 (the bit
+    stuck at some sample of the window), ``no stick-slip`` where it is 0, ``unknown`` where
+    the point is not ok or the value is NaN."""
+    if "stick_fraction" not in ds:
+        raise KeyError("classify: the Dataset has neither 'regime' nor 'stick_fraction'; "
+                       "run the sweep with stick_fraction among output.summary")
+    sf = ds["stick_fraction"]
+    names = xr.where(sf > 0, STICK_SLIP, NO_STICK).astype(object)
+    return names.where(_ok(ds) & np.isfinite(sf), UNKNOWN).rename("regime")
+
+
+def classify_by_flags(ds: xr.Dataset, var: str = "regime") -> xr.DataArray:
+    """Class name per point from an integer summary with CF ``flag_values`` and
+    ``flag_meanings`` (underscores read as spaces, e.g. ``stick_slip`` -> ``stick slip``);
+    values not among the flags, and points not ok, are ``unknown``."""
+    da = ds[var]
+    try:
+        values = np.atleast_1d(da.attrs["flag_values"]).tolist()
+        meanings = str(da.attrs["flag_meanings"]).split()
+    except KeyError as exc:
+        raise KeyError(f"classify: {var} has no CF {exc.args[0]} attribute") from None
+    if len(values) != len(meanings):
+        raise ValueError(f"classify: {var} has {len(values)} flag_values but "
+                         f"{len(meanings)} flag_meanings")
+    lookup = {int(v): m.replace("_", " ") for v, m in zip(values, meanings)}
+    raw = np.asarray(da.values)
+    names = np.full(raw.shape, UNKNOWN, dtype=object)
+    for v, m in lookup.items():
+        names[raw == v] = m
+    out = xr.DataArray(names, dims=da.dims, coords=da.coords, name="regime")
+    return out.where(_ok(ds), UNKNOWN)
+
+
+def classify(ds: xr.Dataset) -> xr.DataArray:
+    """Class name (a string) per point: by the ``regime`` summary when the file has one, else
+    by ``stick_fraction`` (:func:`classify_by_stick`)."""
+    if "regime" in ds and "flag_meanings" in ds["regime"].attrs:
+        return classify_by_flags(ds)
+    return classify_by_stick(ds)
+
+
+def sticks(names: xr.DataArray) -> xr.DataArray:
+    """1.0 where a class name is a sticking regime, 0.0 where it is not, NaN where unknown."""
+    flag = xr.apply_ufunc(np.vectorize(lambda s: s in STICKING or "stick" in s.split(),
+                                       otypes=[bool]), names)
+    return flag.astype(float).where(names != UNKNOWN)
+
+
+def fraction_sticking(ds: xr.Dataset, start_dim: str = "start") -> xr.DataArray:
+    """Per point of the other axes, the fraction of the starts along ``start_dim`` that end in
+    a sticking regime (0-1; the unknown starts are left out of the count, NaN if all are)."""
+    if start_dim not in ds.dims:
+        raise KeyError(f"fraction_sticking: no dimension {start_dim!r}; dimensions: "
+                       f"{', '.join(map(str, ds.dims))}")
+    frac = sticks(classify(ds)).mean(start_dim, skipna=True)
+    frac.attrs = {"units": "1", "long_name": "fraction of starts that end in stick-slip"}
+    return frac.rename("fraction_sticking")
+
+
+def majority(names: xr.DataArray, start_dim: str = "start") -> tuple[xr.DataArray, xr.DataArray]:
+    """``(class, agree)`` per point of the other axes: the most frequent known class along
+    ``start_dim`` (ties go to the sticking one, the worse for a driller) and whether every
+    known start gave it."""
+    moved = names.transpose(..., start_dim)
+    flat = moved.values.reshape(-1, moved.shape[-1])
+    best, agree = [], []
+    for row in flat:
+        known = [s for s in row if s != UNKNOWN]
+        if not known:
+            best.append(UNKNOWN)
+            agree.append(True)
+            continue
+        counts = {s: known.count(s) for s in dict.fromkeys(known)}
+        top = max(counts.values())
+        tied = [s for s, c in counts.items() if c == top]
+        stuck = [s for s in tied if s in STICKING or "stick" in s.split()]
+        best.append(stuck[0] if stuck else tied[0])
+        agree.append(len(counts) == 1)
+    shape = moved.shape[:-1]
+    dims = moved.dims[:-1]
+    coords = {k: v for k, v in moved.coords.items() if start_dim not in v.dims}
+    return (xr.DataArray(np.array(best, dtype=object).reshape(shape), dims=dims, coords=coords),
+            xr.DataArray(np.array(agree).reshape(shape), dims=dims, coords=coords))
+
+
+def cure_times(speed: xr.DataArray, t_on: float, window: float = 30.0,
+               threshold: float = STICK_THRESHOLD) -> xr.DataArray:
+    """How long a stick-slip takes to go after the CPD tool starts, per point [s].
+
+    ``speed``: bit rotary speed traces [rad s-1] along ``time`` [s]; ``t_on`` [s]: the start of
+    the impacts (``impact_start_time``). The time is that of the last stuck sample
+    (``|speed| < threshold``) after ``t_on``, minus ``t_on``: 0 if the bit never sticks after
+    ``t_on``; ``inf`` if it still sticks in the last ``window`` seconds of the record (not
+    cured); NaN for a trace with NaNs (a failed point). The resolution is the trace's sample
+    spacing, and a stick shorter than it can be missed."""
+    if "time" not in speed.dims:
+        raise KeyError("cure_times: the trace has no 'time' dimension")
+    t = speed["time"].values
+    if not t[0] <= t_on < t[-1]:
+        raise ValueError(f"cure_times: t_on = {t_on} s lies outside the record "
+                         f"({t[0]}..{t[-1]} s)")
+    after = speed.sel(time=slice(t_on, None))
+    stuck = np.abs(after) < threshold
+    times = after["time"]
+    last = times.where(stuck).max("time")  # NaN where it never sticks
+    out = xr.where(stuck.any("time"), last - t_on, 0.0)
+    out = xr.where(last >= t[-1] - window, np.inf, out)
+    out = out.where(np.isfinite(after).all("time"))
+    out.attrs = {"units": "s", "long_name": "time from t_on to the last stick"}
+    return out.rename("cure_time")
+
+
+def cost_table(ds: xr.Dataset, names=("S1", "stick_fraction", "bounce_fraction", "Sa")) -> dict:
+    """``{name: DataArray}`` of the summaries a cure is judged by and paid for (S1 and the
+    stuck share; the bit bounce share and Sa [g] it costs), those the file has."""
+    return {n: ds[n] for n in names if n in ds}

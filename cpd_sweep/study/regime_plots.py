@@ -1,0 +1,295 @@
+"""Figures of the switch-on studies (issue 11, item 6; docs/validation.md, "Does CPD remove a
+developed stick-slip?"): the regime map over Fa x Ft (categorical colours, hatched where the
+starts disagree, each cell with the fraction of starts that stick or its S1 and cure time),
+the cost of a cure (Sa and the bit bounce share per cell), and the switch-on transient (bit
+speed before and after t_on, t_on and the ramp marked).
+
+``python -m cpd_sweep plot results/cure_map.nc`` and ``... regime_map.nc`` come here through
+:func:`plot_any`, which sends every other file on to :func:`cpd_sweep.study.plots.plot_file`.
+"""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from cpd_sweep.numerics.accumulate import RAD_S_TO_RPM
+from cpd_sweep.study import plots
+from cpd_sweep.study.regime import (NO_STICK, STICK_SLIP, UNKNOWN, classify, cure_times,
+                                    majority, sticks)
+
+FA, FT = "axial_impact_amplitude", "torsional_impact_amplitude"
+# Categorical colours (colour-blind safe, Okabe-Ito); regimes not listed take the next free
+# colour of FALLBACK, so a richer `regime` summary still gets one colour per class.
+REGIME_COLOURS = {NO_STICK: "#009E73", "steady": "#009E73", "torsional oscillation": "#F0E442",
+                  STICK_SLIP: "#D55E00", UNKNOWN: "#BBBBBB"}
+FALLBACK = ("#56B4E9", "#CC79A7", "#E69F00", "#0072B2", "#000000")
+HATCH = "///"
+
+
+def start_dim(ds: xr.Dataset) -> str | None:
+    """The dimension that runs over starts: the one ``initial_state`` is zipped along (a label
+    axis such as ``start``), or a swept ``initial_state`` itself; None if there is none."""
+    if "initial_state" in ds.coords and ds["initial_state"].ndim == 1:
+        return str(ds["initial_state"].dims[0])
+    return None
+
+
+def switch_on_time(ds: xr.Dataset) -> float | None:
+    """``impact_start_time`` [s] of a result (a coordinate, or the file's ``[params]``); None
+    if the impacts start at 0 (the paper's runs) or the file does not say."""
+    if "impact_start_time" in ds.coords:
+        values = np.unique(ds["impact_start_time"].values)
+        return float(values.max()) if values.max() > 0 else None
+    for key in ("sweep_toml", "case_toml"):
+        if key in ds.attrs:
+            t_on = tomllib.loads(ds.attrs[key]).get("params", {}).get("impact_start_time", 0.0)
+            return float(t_on) if t_on > 0 else None
+    return None
+
+
+def window_text(ds: xr.Dataset) -> str:
+    """``window 570-600 s``: the summaries' window, from the S1 attribute and the run's end."""
+    start = ds["S1"].attrs.get("window", "").removeprefix("t >= ").removesuffix(" s")
+    solver = {}
+    for key in ("sweep_toml", "case_toml"):
+        if key in ds.attrs:
+            solver = tomllib.loads(ds.attrs[key]).get("solver", {})
+    try:
+        return f"window {float(start):g}-{float(solver['t_end']):g} s"
+    except (KeyError, ValueError):
+        return ds["S1"].attrs.get("window", "")
+
+
+def _colours(names) -> dict:
+    colours, spare = dict(REGIME_COLOURS), iter(FALLBACK)
+    for n in names:
+        if n not in colours:
+            colours[n] = next(spare, "#888888")
+    return colours
+
+
+def _grid_axes(ax, ds: xr.Dataset):
+    """Ticks of a Fa x Ft cell grid in kN and kN m; returns the two value arrays."""
+    fa, ft = ds[FA].values, ds[FT].values
+    ax.set_xticks(range(fa.size), [f"{v / 1e3:g}" for v in fa])
+    ax.set_yticks(range(ft.size), [f"{v / 1e3:g}" for v in ft])
+    ax.set_xlim(-0.5, fa.size - 0.5)
+    ax.set_ylim(-0.5, ft.size - 0.5)
+    ax.set_xlabel("axial impact amplitude Fa [kN]")
+    ax.set_ylabel("torsional impact\namplitude Ft [kN m]")
+    return fa, ft
+
+
+def _cell(ax, i, j, colour, hatch=None, text="", dark=False):
+    from matplotlib.patches import Rectangle
+    ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=colour, edgecolor="white",
+                           hatch=hatch, lw=1.5))
+    ax.text(i, j, text, ha="center", va="center", fontsize=8,
+            color="white" if dark else "black",
+            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75)
+            if hatch and not dark else None)
+
+
+def _cell_values(da: xr.DataArray) -> xr.DataArray:
+    return da.transpose(FA, FT)
+
+
+def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
+    """The regime per (Fa, Ft) cell. With a dimension over starts (``starts``, default
+    :func:`start_dim`): the colour of the most frequent regime, hatched where the starts
+    disagree, and the fraction of starts that stick written in the cell. Without one (a
+    single start, e.g. the cure map): the regime's colour with S1, and, for a switch-on run
+    with the bit speed trace, how long after t_on the last stick came. Returns the figure."""
+    plt = plots._pyplot()
+    from matplotlib.patches import Patch
+    starts = starts or start_dim(ds)
+    names = classify(ds)
+    t_on = switch_on_time(ds)
+    fig, ax = plt.subplots(figsize=(1.3 * ds.sizes[FA] + 2.2, 0.9 * ds.sizes[FT] + 2.2),
+                           layout="constrained")
+    fa, ft = _grid_axes(ax, ds)
+    if starts is not None:
+        best, agree = majority(names, starts)
+        n_stick = sticks(names).sum(starts)
+        n_known = (names != UNKNOWN).sum(starts)
+        best, agree = _cell_values(best), _cell_values(agree)
+        n_stick, n_known = _cell_values(n_stick), _cell_values(n_known)
+    else:
+        best, agree = _cell_values(names), None
+        s1 = _cell_values(ds["S1"])
+        stuck = _cell_values(ds["stick_fraction"]) if "stick_fraction" in ds else None
+        cure = (_cell_values(cure_times(ds["bit_rotary_speed"], t_on))
+                if t_on is not None and "bit_rotary_speed" in ds else None)
+    colours = _colours(np.unique(best.values))
+    for i in range(fa.size):
+        for j in range(ft.size):
+            cls = str(best.values[i, j])
+            if starts is not None:
+                mixed = not bool(agree.values[i, j])
+                text = f"{int(n_stick.values[i, j])}/{int(n_known.values[i, j])}\nstick"
+                _cell(ax, i, j, colours[cls], HATCH if mixed else None, text)
+                continue
+            text = f"S1 {float(s1.values[i, j]):.2f}"
+            if stuck is not None:
+                text += f"\nstuck {100 * float(stuck.values[i, j]):.0f} %"
+            if cure is not None:
+                c = float(cure.values[i, j])
+                text += ("\nstill sticks" if np.isinf(c) else
+                         "\nno stick\nafter t_on" if c == 0 else
+                         f"\nlast stick\nt_on+{c:.0f} s" if np.isfinite(c) else "")
+            _cell(ax, i, j, colours[cls], None, text)
+    handles = [Patch(facecolor=colours[c], label=c) for c in colours if c in best.values]
+    if starts is not None:
+        n = ds.sizes[starts]
+        handles.append(Patch(facecolor="white", edgecolor="black", hatch=HATCH,
+                             label="starts disagree"))
+        what = f"most frequent regime of {n} starts ({', '.join(map(str, ds[starts].values))})"
+    else:
+        what = "regime in the window" + (f", CPD on at t_on = {t_on:g} s" if t_on else "")
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 3),
+               fontsize="small", frameon=False)
+    ax.set_title(f"{ds.attrs.get('title', '')}\n{what}; {window_text(ds)}".strip(),
+                 fontsize="small", wrap=True)
+    plots._fit_labels(fig)
+    return fig
+
+
+def plot_cost(ds: xr.Dataset):
+    """What a cure costs: Sa [g] and the bit bounce share [%] per (Fa, Ft) cell, each cell
+    coloured by its value and labelled with it (one panel each). Returns the figure."""
+    plt = plots._pyplot()
+    panels = [(n, f, t) for n, f, t in (("Sa", 1.0, "Sa, RMS bit axial acceleration [g]"),
+                                        ("bounce_fraction", 100.0, "bit off bottom [% of time]"),
+                                        ("stick_fraction", 100.0, "bit stuck [% of time]"))
+              if n in ds]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 0.9 * ds.sizes[FT] + 2.4),
+                             layout="constrained", squeeze=False)
+    for ax, (name, factor, title) in zip(axes[0], panels):
+        values = _cell_values(ds[name]).values * factor
+        _grid_axes(ax, ds)
+        top = np.nanmax(values) if np.isfinite(values).any() else 1.0
+        ax.imshow(values.T, origin="lower", cmap="Greys", vmin=0, vmax=max(top, 1e-12) * 1.6,
+                  aspect="auto")
+        for i in range(values.shape[0]):
+            for j in range(values.shape[1]):
+                ax.text(i, j, f"{values[i, j]:.2g}", ha="center", va="center", fontsize=8)
+        ax.set_title(title, fontsize="medium")
+    fig.suptitle(f"{ds.attrs.get('title', '')}\nwhat it costs, {window_text(ds)}",
+                 fontsize="medium")
+    plots._fit_labels(fig)
+    return fig
+
+
+def default_points(ds: xr.Dataset) -> list[dict]:
+    """Points to show in the switch-on transient: no impact, the paper's CPD (5 kN, 1 kN m) if
+    swept, and the largest Fa at the largest Ft."""
+    fa, ft = ds[FA].values, ds[FT].values
+    chosen = [{FA: fa.min(), FT: ft.min()}]
+    if 5e3 in fa and 1e3 in ft:
+        chosen.append({FA: 5e3, FT: 1e3})
+    chosen.append({FA: fa.max(), FT: ft.max()})
+    out = []
+    for c in chosen:
+        if c not in out:
+            out.append(c)
+    return out
+
+
+def plot_switch_on(ds: xr.Dataset, points: list[dict] | None = None, before: float = 20.0,
+                   after: float = 40.0, t_on: float | None = None):
+    """The bit rotary speed [rpm], one row per point (``points``: dicts of coordinate values;
+    default :func:`default_points`): on the left from ``before`` s before t_on to ``after`` s
+    after it, t_on and the ramp marked; on the right the summaries' window, the state the
+    summaries describe. The top drive's mean speed without impact and 0 rpm dashed. Returns
+    the figure."""
+    plt = plots._pyplot()
+    t_on = switch_on_time(ds) if t_on is None else t_on
+    if t_on is None or "bit_rotary_speed" not in ds:
+        raise ValueError("plot_switch_on needs a bit_rotary_speed trace and an "
+                         "impact_start_time > 0")
+    points = points or default_points(ds)
+    ramp = 0.0
+    if "sweep_toml" in ds.attrs:
+        ramp = tomllib.loads(ds.attrs["sweep_toml"]).get("params", {}).get("impact_ramp_time", 0)
+    trace = ds["bit_rotary_speed"]
+    t_end = float(trace["time"].values[-1])
+    start = float(ds["S1"].attrs.get("window", "t >= nan").split()[-2])
+    start = start if np.isfinite(start) else t_end - 30.0
+    cure = cure_times(trace, t_on)
+    omega0 = float(ds["bit_speed_mean_rpm"].sel({FA: 0.0, FT: 0.0}).median()) \
+        if "bit_speed_mean_rpm" in ds and 0.0 in ds[FA] and 0.0 in ds[FT] else None
+    fig, axes = plt.subplots(len(points), 2, figsize=(11, 1.9 * len(points) + 1.2), sharey=True,
+                             layout="constrained", squeeze=False, width_ratios=(2, 1))
+    spans = ((t_on - before, t_on + after), (start, t_end))
+    for row, point in zip(axes, points):
+        line = trace.sel(point)
+        for col, (ax, (a, b)) in enumerate(zip(row, spans)):
+            part = line.sel(time=slice(a, b))
+            ax.plot(part["time"], part.values * RAD_S_TO_RPM, lw=0.7, color="#0072B2")
+            ax.axhline(0.0, color="black", lw=0.6, ls=":")
+            if omega0 is not None:
+                ax.axhline(omega0, color="grey", lw=0.6, ls="--")
+            if col == 0:
+                ax.axvspan(t_on, t_on + ramp, color="#E69F00", alpha=0.3, lw=0)
+                ax.axvline(t_on, color="#D55E00", lw=1.2)
+        c = float(cure.sel(point))
+        fate = ("still sticks at the end" if np.isinf(c) else "never sticks after t_on"
+                if c == 0 else f"last stick at t_on + {c:.1f} s")
+        tag = f"Fa {point[FA] / 1e3:g} kN, Ft {point[FT] / 1e3:g} kN m"
+        row[0].set_title(f"{tag}: {fate}", fontsize="small", loc="left")
+        stuck = (f", stuck {100 * float(ds['stick_fraction'].sel(point)):.0f} %"
+                 if "stick_fraction" in ds else "")
+        row[1].set_title(f"S1 {float(ds['S1'].sel(point)):.2f}{stuck}", fontsize="small",
+                         loc="left")
+        row[0].set_ylabel("bit speed [rpm]")
+    axes[-1, 0].set_xlabel("time [s], around the switch-on")
+    axes[-1, 1].set_xlabel(f"time [s], {window_text(ds)}")
+    axes[0, 0].annotate("CPD on", (t_on + ramp, 0.97), xycoords=("data", "axes fraction"),
+                        xytext=(4, 0), textcoords="offset points", va="top", color="#D55E00",
+                        fontsize="small", bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
+    fig.suptitle(f"{ds.attrs.get('title', '')}\nCPD switched on at t_on = {t_on:g} s (red; "
+                 f"ramp {ramp:g} s, shaded); dashed: mean bit speed without impact",
+                 fontsize="medium")
+    plots._fit_labels(fig)
+    return fig
+
+
+def _save(fig, out: Path) -> Path:
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out, dpi=120)
+    finally:
+        plots._pyplot().close(fig)
+    return out
+
+
+def is_regime_file(ds: xr.Dataset) -> bool:
+    """True for a Fa x Ft result with a start dimension or a switch-on time: the figures here."""
+    if FA not in ds.dims or FT not in ds.dims or "S1" not in ds:
+        return False
+    return start_dim(ds) is not None or switch_on_time(ds) is not None
+
+
+def plot_any(path: str | Path, out: str | Path | None = None, window="analysis") -> list[Path]:
+    """Plot a result file. A regime or switch-on result (:func:`is_regime_file`) gives the
+    regime map at ``out`` (as :func:`cpd_sweep.study.plots.plot_file` names it) and, for a
+    single start (a cure map), beside it ``<stem>_cost.png`` and, with traces,
+    ``<stem>_switch_on.png``; any other file goes to
+    ``plots.plot_file``. Returns the paths written."""
+    path = Path(path)
+    with xr.open_dataset(path) as ds:
+        if not is_regime_file(ds):
+            return [plots.plot_file(path, out, window)]
+        ds = ds.load()
+    target = plots._output_path(path, out)
+    written = [_save(plot_regime_map(ds), target)]
+    if start_dim(ds) is not None:
+        return written
+    written.append(_save(plot_cost(ds), target.with_name(target.stem + "_cost.png")))
+    if switch_on_time(ds) is not None and "bit_rotary_speed" in ds:
+        written.append(_save(plot_switch_on(ds),
+                             target.with_name(target.stem + "_switch_on.png")))
+    return written
