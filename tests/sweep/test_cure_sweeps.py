@@ -1,6 +1,6 @@
 """The shipped switch-on studies (issue 11, item 5): sweeps/cure_stickslip_state.toml (the
-developed stick-slip), sweeps/cure_map.toml and cure_map_strong.toml (CPD switched on into
-it) and sweeps/regime_map.toml (five starts per point) parse, set what docs/validation.md says
+developed stick-slip), sweeps/cure_map.toml, cure_map_strong.toml and cure_map_wearflat5.toml
+(CPD switched on into it) and sweeps/regime_map.toml (five starts per point) parse, set what docs/validation.md says
 they set, and dry-run without a point that will fail."""
 import cmath
 import math
@@ -41,16 +41,17 @@ def test_the_stickslip_state_starts_from_rest_without_impact():
     assert case.solver.dt == 1e-4 and case.solver.t_end - case.solver.t_transient == 30.0
 
 
-@pytest.mark.parametrize("name", ["cure_map", "cure_map_strong"])
+@pytest.mark.parametrize("name", ["cure_map", "cure_map_strong", "cure_map_wearflat5"])
 def test_cure_maps_switch_cpd_on_into_the_developed_stickslip(name, capsys):
     s = load_sweep(SWEEPS / f"{name}.toml")
     state = load_case(SWEEPS / "cure_stickslip_state.toml")
     axes = {a.name: a.values for a in s.grid.axes}
-    assert list(axes) == [FA, FT] and s.preset == "paper"
+    assert list(axes) == [FA, FT]
+    assert s.preset == ("paper_wearflat5_rest" if name.endswith("wearflat5") else "paper")
     if name == "cure_map":  # the Fig. 11 grid, and wider
         assert set(FIG11_FA) <= set(axes[FA]) and set(FIG11_FT) <= set(axes[FT])
         assert max(axes[FA]) > max(FIG11_FA) and max(axes[FT]) > max(FIG11_FT)
-    else:
+    elif name == "cure_map_strong":
         assert min(axes[FA]) > 20e3
     t_on = None
     for i in range(s.grid.size):
@@ -119,3 +120,11 @@ def test_regime_map_runs_each_point_from_five_starts(short_state, tmp_path, caps
     assert cli.main([str(sweep), "--dry-run"]) == 0
     out = capsys.readouterr().out
     assert f"grid: {s.grid.size} points" in out and "will fail" not in out
+
+
+def test_the_wear_flat_preset_is_paper_with_a_5_mm_flat_from_rest():
+    paper, worn = merged_params("paper", {}), merged_params("paper_wearflat5_rest", {})
+    changed = {k for k in vars(paper) if getattr(paper, k) != getattr(worn, k)}
+    assert changed == {"wear_flat_length", "initial_state",
+                       "initial_bit_rotary_speed_perturbation"}
+    assert (worn.wear_flat_length, worn.initial_state) == (5e-3, "rest")
