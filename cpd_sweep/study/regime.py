@@ -145,7 +145,45 @@ def cure_times(speed: xr.DataArray, t_on: float, window: float = 30.0,
     return out.rename("cure_time")
 
 
-def cost_table(ds: xr.Dataset, names=("S1", "stick_fraction", "bounce_fraction", "Sa")) -> dict:
-    """``{name: DataArray}`` of the summaries a cure is judged by and paid for (S1 and the
-    stuck share; the bit bounce share and Sa [g] it costs), those the file has."""
-    return {n: ds[n] for n in names if n in ds}
+def _rows(ds: xr.Dataset):
+    """Each (Fa, Ft) of a result as ``(selection, "Fa kN | Ft kN m")``."""
+    fa, ft = "axial_impact_amplitude", "torsional_impact_amplitude"
+    for a in ds[fa].values:
+        for b in ds[ft].values:
+            yield {fa: a, ft: b}, f"{a / 1e3:g} | {b / 1e3:g}"
+
+
+def report(ds: xr.Dataset, start_dim: str = "start", t_on: float | None = None) -> str:
+    """A markdown table per (Fa, Ft): with ``start_dim``, the class of each start and the
+    fraction that stick; else S1, the stuck share, the time of the last stick after ``t_on``
+    (when given and the file has the bit speed trace), the bounce share and Sa [g]."""
+    lines = []
+    names = classify(ds)
+    if start_dim in ds.dims:
+        starts = [str(v) for v in ds[start_dim].values]
+        frac = fraction_sticking(ds, start_dim)
+        lines += ["| Fa [kN] | Ft [kN m] | " + " | ".join(starts) + " | fraction that stick |",
+                  "|---" * (len(starts) + 3) + "|"]
+        for sel, tag in _rows(ds):
+            cells = [f"{c} (S1 {s1:.2f})" for c, s1 in zip(names.sel(sel).values,
+                                                          ds["S1"].sel(sel).values)]
+            lines.append(f"| {tag} | " + " | ".join(cells) + f" | {float(frac.sel(sel)):.2f} |")
+        return "\n".join(lines)
+    cure = (cure_times(ds["bit_rotary_speed"], t_on)
+            if t_on is not None and "bit_rotary_speed" in ds else None)
+    lines += ["| Fa [kN] | Ft [kN m] | regime | S1 | stuck [%] | last stick after t_on [s] "
+              "| off bottom [%] | Sa [g] |", "|---" * 8 + "|"]
+    for sel, tag in _rows(ds):
+        c = "" if cure is None else float(cure.sel(sel))
+        c = c if c == "" else ("still sticks" if np.isinf(c) else f"{c:.1f}")
+        lines.append(f"| {tag} | {names.sel(sel).item()} | {float(ds['S1'].sel(sel)):.3f} | "
+                     f"{100 * float(ds['stick_fraction'].sel(sel)):.1f} | {c} | "
+                     f"{100 * float(ds['bounce_fraction'].sel(sel)):.1f} | "
+                     f"{float(ds['Sa'].sel(sel)):.3f} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # python -m cpd_sweep.study.regime RESULT.nc [T_ON]
+    import sys
+    with xr.open_dataset(sys.argv[1]) as result:
+        print(report(result.load(), t_on=float(sys.argv[2]) if len(sys.argv) > 2 else None))

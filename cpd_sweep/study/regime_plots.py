@@ -121,6 +121,7 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
         best, agree = _cell_values(names), None
         s1 = _cell_values(ds["S1"])
         stuck = _cell_values(ds["stick_fraction"]) if "stick_fraction" in ds else None
+        band = _cell_values(ds["torsional_band"]) if "torsional_band" in ds else None
         cure = (_cell_values(cure_times(ds["bit_rotary_speed"], t_on))
                 if t_on is not None and "bit_rotary_speed" in ds else None)
     colours = _colours(np.unique(best.values))
@@ -133,6 +134,8 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
                 _cell(ax, i, j, colours[cls], HATCH if mixed else None, text)
                 continue
             text = f"S1 {float(s1.values[i, j]):.2f}"
+            if band is not None:  # a no-stick cell can still oscillate severely
+                text += f" ({band.values[i, j]})"
             if stuck is not None:
                 text += f"\nstuck {100 * float(stuck.values[i, j]):.0f} %"
             if cure is not None:
@@ -250,9 +253,9 @@ def plot_switch_on(ds: xr.Dataset, points: list[dict] | None = None, before: flo
     axes[0, 0].annotate("CPD on", (t_on + ramp, 0.97), xycoords=("data", "axes fraction"),
                         xytext=(4, 0), textcoords="offset points", va="top", color="#D55E00",
                         fontsize="small", bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
+    dashed = "; dashed: mean bit speed without impact" if omega0 is not None else ""
     fig.suptitle(f"{ds.attrs.get('title', '')}\nCPD switched on at t_on = {t_on:g} s (red; "
-                 f"ramp {ramp:g} s, shaded); dashed: mean bit speed without impact",
-                 fontsize="medium")
+                 f"ramp {ramp:g} s, shaded){dashed}", fontsize="medium")
     plots._fit_labels(fig)
     return fig
 

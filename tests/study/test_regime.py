@@ -112,3 +112,22 @@ def test_cure_time_is_the_last_stick_after_t_on():
     assert np.isnan(cure_times(bad, 40.0).sel(case="cured"))
     with pytest.raises(ValueError, match="outside the record"):
         cure_times(speed_traces(), t_on=150.0)
+
+
+def test_report_tables():
+    from cpd_sweep.study.regime import report
+    rows = report(ensemble(SF)).splitlines()
+    assert rows[0] == ("| Fa [kN] | Ft [kN m] | steady_seed+0.5 | rest | stickslip | "
+                       "fraction that stick |")
+    assert rows[3] == ("| 0 | 1 | no stick-slip (S1 0.05) | no stick-slip (S1 0.05) | "
+                       "stick-slip (S1 1.15) | 0.33 |")
+    speed = speed_traces().rename(case=FA).assign_coords({FA: [0.0, 5e3, 1e4]})
+    speed = speed.expand_dims({FT: [0.0]}).transpose(FA, FT, "time")
+    dims = (FA, FT)
+    ds = xr.Dataset({"bit_rotary_speed": speed, "stick_fraction": (dims, [[0.0], [0.2], [0.0]]),
+                     "S1": (dims, np.full((3, 1), 0.5)),
+                     "bounce_fraction": (dims, np.full((3, 1), 0.1)),
+                     "Sa": (dims, np.full((3, 1), 0.3))})
+    rows = report(ds, t_on=40.0).splitlines()
+    assert rows[2] == "| 0 | 0 | no stick-slip | 0.500 | 0.0 | 12.3 | 10.0 | 0.300 |"
+    assert rows[3].split(" | ")[5] == "still sticks" and rows[4].split(" | ")[5] == "0.0"
