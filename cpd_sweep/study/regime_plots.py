@@ -83,14 +83,24 @@ def _grid_axes(ax, ds: xr.Dataset):
     return fa, ft
 
 
-def _cell(ax, i, j, colour, hatch=None, text="", dark=False):
+def _cell(ax, i, j, colour, text="", stripes=None):
+    """One map cell in ``colour``; ``stripes``: the colour of hatching over it (the regime of
+    the starts that disagree), with the text on a pale box to stay legible."""
     from matplotlib.patches import Rectangle
     ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=colour, edgecolor="white",
-                           hatch=hatch, lw=1.5))
+                           lw=1.5))
+    if stripes is not None:
+        ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor="none", edgecolor=stripes,
+                               hatch=HATCH, lw=0))
     ax.text(i, j, text, ha="center", va="center", fontsize=8,
-            color="white" if dark else "black",
-            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75)
-            if hatch and not dark else None)
+            bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="none", alpha=0.85)
+            if stripes is not None else None)
+
+
+def _other(row, best: str) -> str:
+    """The most frequent known class of ``row`` other than ``best``."""
+    others = [s for s in row if s not in (best, UNKNOWN)]
+    return max(dict.fromkeys(others), key=others.count)
 
 
 def _cell_values(da: xr.DataArray) -> xr.DataArray:
@@ -117,6 +127,9 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
         n_known = (names != UNKNOWN).sum(starts)
         best, agree = _cell_values(best), _cell_values(agree)
         n_stick, n_known = _cell_values(n_stick), _cell_values(n_known)
+        per_start = names.transpose(FA, FT, starts).values
+        stuck_starts = sticks(names).transpose(FA, FT, starts).values == 1.0
+        labels = np.asarray([str(v) for v in ds[starts].values])
     else:
         best, agree = _cell_values(names), None
         s1 = _cell_values(ds["S1"])
@@ -124,14 +137,19 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
         band = _cell_values(ds["torsional_band"]) if "torsional_band" in ds else None
         cure = (_cell_values(cure_times(ds["bit_rotary_speed"], t_on))
                 if t_on is not None and "bit_rotary_speed" in ds else None)
-    colours = _colours(np.unique(best.values))
+    shown = set(np.unique(names.values)) if starts is not None else set(np.unique(best.values))
+    colours = _colours(sorted(shown))
     for i in range(fa.size):
         for j in range(ft.size):
             cls = str(best.values[i, j])
             if starts is not None:
                 mixed = not bool(agree.values[i, j])
-                text = f"{int(n_stick.values[i, j])}/{int(n_known.values[i, j])}\nstick"
-                _cell(ax, i, j, colours[cls], HATCH if mixed else None, text)
+                text = f"{int(n_stick.values[i, j])}/{int(n_known.values[i, j])} starts stick"
+                which = labels[stuck_starts[i, j]]
+                if 0 < which.size <= 3 and mixed:
+                    text += ":\n" + "\n".join(which)
+                stripes = colours[_other(per_start[i, j], cls)] if mixed else None
+                _cell(ax, i, j, colours[cls], text, stripes)
                 continue
             text = f"S1 {float(s1.values[i, j]):.2f}"
             if band is not None:  # a no-stick cell can still oscillate severely
@@ -143,12 +161,12 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
                 text += ("\nstill sticks" if np.isinf(c) else
                          "\nno stick\nafter t_on" if c == 0 else
                          f"\nlast stick\nt_on+{c:.0f} s" if np.isfinite(c) else "")
-            _cell(ax, i, j, colours[cls], None, text)
-    handles = [Patch(facecolor=colours[c], label=c) for c in colours if c in best.values]
+            _cell(ax, i, j, colours[cls], text)
+    handles = [Patch(facecolor=colours[c], label=c) for c in colours if c in shown]
     if starts is not None:
         n = ds.sizes[starts]
         handles.append(Patch(facecolor="white", edgecolor="black", hatch=HATCH,
-                             label="starts disagree"))
+                             label="starts disagree (stripes: the other regime)"))
         what = f"most frequent regime of {n} starts ({', '.join(map(str, ds[starts].values))})"
     else:
         what = "regime in the window" + (f", CPD on at t_on = {t_on:g} s" if t_on else "")

@@ -67,10 +67,11 @@ def switch_on():
                       attrs={"title": "cure_map", "sweep_toml": SWEEP_TOML})
 
 
-def cells(ax):
-    """{(i, j): rectangle} of the map's cells, keyed by the cell centre."""
+def cells(ax, hatched=False):
+    """{(i, j): rectangle} of the map's cells (``hatched``: of the stripes over them), keyed
+    by the cell centre."""
     return {(round(p.get_x() + 0.5), round(p.get_y() + 0.5)): p for p in ax.patches
-            if isinstance(p, Rectangle)}
+            if isinstance(p, Rectangle) and bool(p.get_hatch()) == hatched}
 
 
 def texts(ax):
@@ -98,18 +99,21 @@ def test_regime_map_hatches_where_starts_disagree_and_counts_the_stuck_starts():
     ax = fig.axes[0]
     boxes = cells(ax)
     assert len(boxes) == 6
-    hatched = {k for k, p in boxes.items() if p.get_hatch()}
-    assert hatched == {(1, 0), (2, 1)}
+    stripes = cells(ax, hatched=True)
+    assert set(stripes) == {(1, 0), (2, 1)}
     stick, free = rp.REGIME_COLOURS[STICK_SLIP], rp.REGIME_COLOURS[NO_STICK]
     colour = {k: to_hex(p.get_facecolor()).upper() for k, p in boxes.items()}
     assert colour[(0, 0)] == colour[(0, 1)] == colour[(2, 1)] == stick.upper()  # 2 of 3 stick
     assert colour[(1, 0)] == colour[(1, 1)] == colour[(2, 0)] == free.upper()
+    # the stripes take the colour of the starts that disagree with the cell's colour
+    assert to_hex(stripes[(1, 0)].get_edgecolor()).upper() == stick.upper()
+    assert to_hex(stripes[(2, 1)].get_edgecolor()).upper() == free.upper()
     words = texts(ax)
-    assert words[(0, 0)] == "3/3\nstick" and words[(1, 0)] == "1/3\nstick"
-    assert words[(2, 1)] == "2/3\nstick" and words[(2, 0)] == "0/3\nstick"
+    assert words[(0, 0)] == "3/3 starts stick" and words[(1, 0)] == "1/3 starts stick:\nc"
+    assert words[(2, 1)] == "2/3 starts stick:\nb\nc" and words[(2, 0)] == "0/3 starts stick"
     assert [t.get_text() for t in ax.get_xticklabels()] == ["0", "5", "10"]  # kN
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert legend == [NO_STICK, STICK_SLIP, "starts disagree"]
+    assert legend == [NO_STICK, STICK_SLIP, "starts disagree (stripes: the other regime)"]
     assert "window 570" not in ax.get_title()  # no t_end in this synthetic file: as stored
     assert_inside(fig)
 
@@ -121,7 +125,7 @@ def test_cure_map_cells_give_S1_and_the_cure_time():
     words = texts(fig.axes[0])
     assert words[(1, 1)] == "S1 0.06\nstuck 0 %\nlast stick\nt_on+12 s"
     assert words[(0, 0)].endswith("still sticks") and words[(0, 0)].startswith("S1 1.06")
-    assert not any(p.get_hatch() for p in cells(fig.axes[0]).values())
+    assert not cells(fig.axes[0], hatched=True)
     assert "window 70-100 s" in fig.axes[0].get_title()
     assert_inside(fig)
 
