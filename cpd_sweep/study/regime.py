@@ -9,9 +9,14 @@ file that carries a ``regime`` summary with CF flags (``flag_values``, ``flag_me
 classified by it instead (:func:`classify_by_flags`), so the plots and tables of this module
 take the richer regimes without change once the kernel writes them.
 
-Pure post-processing of xarray Datasets: no simulation, no plotting.
+Also what a result says about its own protocol: the dimension over starts
+(:func:`start_dim`), the CPD tool's switch-on time (:func:`switch_on_time`) and the
+summaries' window (:func:`window_text`). Pure post-processing of xarray Datasets: no
+simulation, no plotting.
 """
 from __future__ import annotations
+
+import tomllib
 
 import numpy as np
 import xarray as xr
@@ -23,6 +28,40 @@ STICK_CLASSES = (NO_STICK, STICK_SLIP)
 # Class names that count as "the start sticks" in :func:`fraction_sticking`; a regime summary
 # whose meanings contain "stick" counts there too.
 STICKING = (STICK_SLIP,)
+
+
+def start_dim(ds: xr.Dataset) -> str | None:
+    """The dimension that runs over starts: the one ``initial_state`` is zipped along (a label
+    axis such as ``start``), or a swept ``initial_state`` itself; None if there is none."""
+    if "initial_state" in ds.coords and ds["initial_state"].ndim == 1:
+        return str(ds["initial_state"].dims[0])
+    return None
+
+
+def switch_on_time(ds: xr.Dataset) -> float | None:
+    """``impact_start_time`` [s] of a result (a coordinate, or the file's ``[params]``); None
+    if the impacts start at 0 (the paper's runs) or the file does not say."""
+    if "impact_start_time" in ds.coords:
+        values = np.unique(ds["impact_start_time"].values)
+        return float(values.max()) if values.max() > 0 else None
+    for key in ("sweep_toml", "case_toml"):
+        if key in ds.attrs:
+            t_on = tomllib.loads(ds.attrs[key]).get("params", {}).get("impact_start_time", 0.0)
+            return float(t_on) if t_on > 0 else None
+    return None
+
+
+def window_text(ds: xr.Dataset) -> str:
+    """``window 570-600 s``: the summaries' window, from the S1 attribute and the run's end."""
+    start = ds["S1"].attrs.get("window", "").removeprefix("t >= ").removesuffix(" s")
+    solver = {}
+    for key in ("sweep_toml", "case_toml"):
+        if key in ds.attrs:
+            solver = tomllib.loads(ds.attrs[key]).get("solver", {})
+    try:
+        return f"window {float(start):g}-{float(solver['t_end']):g} s"
+    except (KeyError, ValueError):
+        return ds["S1"].attrs.get("window", "")
 
 
 def _ok(ds: xr.Dataset) -> xr.DataArray:

@@ -18,7 +18,7 @@ import xarray as xr
 from cpd_sweep.numerics.accumulate import RAD_S_TO_RPM
 from cpd_sweep.study import plots
 from cpd_sweep.study.regime import (NO_STICK, STICK_SLIP, UNKNOWN, classify, cure_times,
-                                    majority, sticks)
+                                    majority, start_dim, sticks, switch_on_time, window_text)
 
 FA, FT = "axial_impact_amplitude", "torsional_impact_amplitude"
 # Categorical colours (colour-blind safe, Okabe-Ito); regimes not listed take the next free
@@ -27,40 +27,6 @@ REGIME_COLOURS = {NO_STICK: "#009E73", "steady": "#009E73", "torsional oscillati
                   STICK_SLIP: "#D55E00", UNKNOWN: "#BBBBBB"}
 FALLBACK = ("#56B4E9", "#CC79A7", "#E69F00", "#0072B2", "#000000")
 HATCH = "///"
-
-
-def start_dim(ds: xr.Dataset) -> str | None:
-    """The dimension that runs over starts: the one ``initial_state`` is zipped along (a label
-    axis such as ``start``), or a swept ``initial_state`` itself; None if there is none."""
-    if "initial_state" in ds.coords and ds["initial_state"].ndim == 1:
-        return str(ds["initial_state"].dims[0])
-    return None
-
-
-def switch_on_time(ds: xr.Dataset) -> float | None:
-    """``impact_start_time`` [s] of a result (a coordinate, or the file's ``[params]``); None
-    if the impacts start at 0 (the paper's runs) or the file does not say."""
-    if "impact_start_time" in ds.coords:
-        values = np.unique(ds["impact_start_time"].values)
-        return float(values.max()) if values.max() > 0 else None
-    for key in ("sweep_toml", "case_toml"):
-        if key in ds.attrs:
-            t_on = tomllib.loads(ds.attrs[key]).get("params", {}).get("impact_start_time", 0.0)
-            return float(t_on) if t_on > 0 else None
-    return None
-
-
-def window_text(ds: xr.Dataset) -> str:
-    """``window 570-600 s``: the summaries' window, from the S1 attribute and the run's end."""
-    start = ds["S1"].attrs.get("window", "").removeprefix("t >= ").removesuffix(" s")
-    solver = {}
-    for key in ("sweep_toml", "case_toml"):
-        if key in ds.attrs:
-            solver = tomllib.loads(ds.attrs[key]).get("solver", {})
-    try:
-        return f"window {float(start):g}-{float(solver['t_end']):g} s"
-    except (KeyError, ValueError):
-        return ds["S1"].attrs.get("window", "")
 
 
 def _colours(names) -> dict:
@@ -179,8 +145,9 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
 
 
 def plot_cost(ds: xr.Dataset):
-    """What a cure costs: Sa [g] and the bit bounce share [%] per (Fa, Ft) cell, each cell
-    coloured by its value and labelled with it (one panel each). Returns the figure."""
+    """What a cure costs and what it buys: Sa [g], the bit's off-bottom (bounce) and stuck
+    shares [%] per (Fa, Ft) cell, each cell shaded by its value and labelled with it (one
+    panel each, those the file has). Returns the figure."""
     plt = plots._pyplot()
     panels = [(n, f, t) for n, f, t in (("Sa", 1.0, "Sa, RMS bit axial acceleration [g]"),
                                         ("bounce_fraction", 100.0, "bit off bottom [% of time]"),

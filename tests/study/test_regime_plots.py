@@ -14,7 +14,8 @@ from cpd_sweep.study import regime_plots as rp  # noqa: E402
 from cpd_sweep.study.regime import NO_STICK, STICK_SLIP  # noqa: E402
 
 FA, FT = rp.FA, rp.FT
-AMP = {FA: ("N", "axial impact load amplitude Fa"), FT: ("N m", "torsional impact load amplitude Ft")}
+AMP = {FA: ("N", "axial impact load amplitude Fa"),
+       FT: ("N m", "torsional impact load amplitude Ft")}
 
 
 def _coords(fa, ft):

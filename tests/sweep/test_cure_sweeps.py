@@ -1,7 +1,7 @@
 """The shipped switch-on studies (issue 11, item 5): sweeps/cure_stickslip_state.toml (the
 developed stick-slip), sweeps/cure_map.toml, cure_map_strong.toml and cure_map_wearflat5.toml
-(CPD switched on into it) and sweeps/regime_map.toml (five starts per point) parse, set what docs/validation.md says
-they set, and dry-run without a point that will fail."""
+(CPD switched on into it) and sweeps/regime_map.toml (five starts per point) parse, set what
+docs/validation.md says they set, and dry-run without a point that will fail."""
 import cmath
 import math
 import re
