@@ -50,3 +50,17 @@ def tridiagonal(top, element_values):
         mat[i:i + 2, i:i + 2] += val * np.array([[1.0, -1.0], [-1.0, 1.0]])
     mat[0, 0] += top
     return mat
+
+
+def pytest_collection_modifyitems(config, items):
+    """With the kernels in pure Python (``NUMBA_DISABLE_JIT=1``, the coverage run of
+    tests/coverage/kernel_coverage.py) the tests marked ``needs_jit`` would take minutes each:
+    skip them there, and only there."""
+    import numba
+
+    if not numba.config.DISABLE_JIT:
+        return
+    skip = pytest.mark.skip(reason="needs_jit: too slow with NUMBA_DISABLE_JIT=1")
+    for item in items:
+        if "needs_jit" in item.keywords:
+            item.add_marker(skip)

@@ -66,6 +66,8 @@ def runtime_free_jit(options=None):
     :data:`njit` with a warning. ``_nrt`` is an underscored numba option (not a public one): a
     numba that drops it must cost speed, not correctness."""
     options = {"_nrt": False} if options is None else options
+    if numba.config.DISABLE_JIT:  # pure Python (the coverage run): there is nothing to build
+        return njit
     decorate = jit(**options)
     try:  # numba checks the options on compiling; uncached, so the check cannot be skipped
         jit(**dict(options, cache=False))(_probe).compile("float64(float64)")

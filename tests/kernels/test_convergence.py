@@ -70,6 +70,7 @@ def test_rk4_order_on_the_linear_problem():
     assert np.all((3.8 < orders) & (orders < 4.2)), (errors, orders)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_rk4_order_on_the_smooth_delay_problem():
     # soft rock, impacts small enough that no switch fires: the bit always cuts, moves down
     # and turns forward (checked below on every step through the summaries), so the law is
@@ -97,6 +98,7 @@ def test_rk4_order_on_the_smooth_delay_problem():
     assert np.all(orders >= 3.5), (errors, orders)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_stick_slip_summaries_converge_as_dt_halves():
     # `paper` from rest, 0-10 s: the start-up rocks the bit backwards, it sticks, slips and
     # bounces, so every switch of the law fires. RK4 stepping across a switch makes the error

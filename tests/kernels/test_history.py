@@ -202,3 +202,10 @@ def test_a_moderate_stored_slope_keeps_the_hermite_value(ratio):
     hermite_value, _ = hermite(10 * dphi, ratio, 11 * dphi, 1.0, dphi, s)
     assert u == pytest.approx(hermite_value, rel=1e-15)
     assert abs(u - (10 + s) * dphi) > 0.05 * dphi
+
+
+def test_a_ring_that_is_not_a_power_of_two_is_refused():
+    # the look-ups wrap the grid index with a bit mask (j & (m - 1)): any other size would
+    # read the wrong slots silently
+    with pytest.raises(ValueError, match="power of two"):
+        history_init(np.zeros((4, 48)), np.zeros(4), 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)

@@ -9,6 +9,7 @@ from cpd_sweep.model.params import make_params
 from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.physics.impact import impact_envelope, impact_load, smoothstep
+from cpd_sweep.physics.layout import WAVEFORM_CODES
 
 F, FREQ = 5e3, 20.0
 OMEGA = 2 * math.pi * FREQ
@@ -85,6 +86,7 @@ def test_envelope_shape():
         assert impact_load(F, 0, OMEGA, 0.3, 1.0, t) == F * math.sin(OMEGA * t + 0.3)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_kernel_gives_the_bit_the_closed_form_impulse():
     """A free bit node (one lumped node, no rock, no gravity, a top spring of 1e-6 N/m): the
     impact changes its velocity by the running impulse over its mass, so after the switch-on
@@ -116,3 +118,18 @@ def test_stop_before_the_ramp_ends_is_refused():
     with pytest.raises(ValueError, match="params.impact_stop_time = 1.2: must be >= "):
         make_params({"impact_start_time": 1.0, "impact_ramp_time": 0.5,
                      "impact_stop_time": 1.2})
+
+
+@pytest.mark.parametrize("kind, mean, blows_per_period", [
+    ("sine", 0.0, 1), ("rectified_sine", 2 / math.pi, 2), ("half_sine", 1 / math.pi, 1)])
+def test_waveforms_are_the_documented_closed_forms(kind, mean, blows_per_period):
+    # the module docstring's forms: sin x, |sin x|, max(sin x, 0); their means over a period
+    # (0, 2/pi, 1/pi) and the number of blows (maxima of 1) per period
+    code = WAVEFORM_CODES[kind]
+    x = np.linspace(0.0, 2 * math.pi, 4001)[:-1]
+    w = np.array([impact_load(1.0, code, 1.0, 0.0, 1.0, xi) for xi in x])
+    forms = {"sine": np.sin(x), "rectified_sine": np.abs(np.sin(x)),
+             "half_sine": np.maximum(np.sin(x), 0.0)}
+    assert np.array_equal(w, forms[kind])
+    assert w.mean() == pytest.approx(mean, abs=1e-6)  # the grid mean: O((pi / 4000)^2)
+    assert np.count_nonzero(np.isclose(w, 1.0, rtol=0, atol=1e-7)) == blows_per_period

@@ -10,6 +10,8 @@ from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.numerics import jit
 
+pytestmark = pytest.mark.needs_jit  # the numba builds themselves: nothing to test in pure Python
+
 
 def test_a_rejected_option_falls_back_to_plain_njit_with_a_warning():
     with pytest.warns(RuntimeWarning, match="rejects"):

@@ -10,6 +10,7 @@ from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Solver
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 @pytest.mark.parametrize("case", [
     {"axial_impact_amplitude": 5e3, "torsional_impact_amplitude": 1000.0},  # CPD, hard rock
     {"initial_state": "rest"},  # start-up from rest: sticks, turns backwards, bounces

@@ -34,6 +34,7 @@ def test_static_equilibrium_hook_load(start):
         assert trace(r, "bit_rotary_speed")[0] == 0.0
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 @pytest.mark.parametrize("rule", ["previous_blade", "deepest_cut"])
 def test_steady_state_is_a_fixed_point(rule):
     p = make_params(dict(SOFT, delay_rule=rule))
@@ -46,6 +47,7 @@ def test_steady_state_is_a_fixed_point(rule):
     assert np.allclose(trace(r, "surface_torque"), tob, rtol=1e-6)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_uniform_rotation_delay_and_depth_of_cut():
     # both channels imposed: the bit drills at exactly V0 and Omega0
     for speed in (5.0, 12.566, 30.0):
@@ -57,6 +59,7 @@ def test_uniform_rotation_delay_and_depth_of_cut():
         assert np.allclose(trace(r, "depth_of_cut"), p.feed_velocity * tau, rtol=1e-9)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_rest_start_with_imposed_rotation_cuts_the_flat_bottom():
     # from rest on a flat bottom: d = d0 (the initial indentation) plus the advance since t = 0
     # until the previous blade's path exists (t > tau), then the steady V0 tau
@@ -71,6 +74,7 @@ def test_rest_start_with_imposed_rotation_cuts_the_flat_bottom():
     assert np.allclose(d[late], d0, rtol=1e-9)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 @pytest.mark.parametrize("channel", ["axial", "torsional"])
 def test_one_dof_free_vibration_period(channel):
     m, j, k0a, k0t = 500.0, 2.0, 2e6, 4e3
@@ -93,6 +97,7 @@ def test_one_dof_free_vibration_period(channel):
     assert np.max(np.abs(x)) == pytest.approx(amp, rel=1e-4)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_linear_superposition_without_bit_law():
     base = {"bit_rock_law": "none", "element_length": 100.0, "impact_frequency": 13.0}
     runs = {}
@@ -111,3 +116,34 @@ def test_linear_superposition_without_bit_law():
     i = TRACE_NAMES.index("bit_axial_velocity")
     double = runs[8e3, 0][i] - zero[i]
     assert np.max(np.abs(double - 2 * (runs[4e3, 0][i] - zero[i]))) < 1e-9 * np.max(abs(double))
+
+
+def test_imposed_channels_move_the_bit_at_v0_and_omega0_on_a_short_string():
+    # The pure-Python twin of test_uniform_rotation_delay_and_depth_of_cut (a 5-node string,
+    # 0.3 s), so that the imposed-channel branches of the right-hand side are also covered by
+    # the NUMBA_DISABLE_JIT run (tests/coverage): velocities exactly V0 and Omega0 throughout.
+    speed = 30.0
+    p = make_params(dict(SOFT, axial_motion="imposed", torsional_motion="imposed",
+                         rotary_speed=speed, blade_count=4, pipe_length=100.0,
+                         collar_length=0.0))
+    r = run_point(p, Solver(dt=1e-4, t_end=0.3), Output(stride=50))
+    assert np.all(trace(r, "bit_axial_velocity") == p.feed_velocity)
+    assert np.all(trace(r, "bit_rotary_speed") == speed)
+    tau = 2 * math.pi / (4 * speed)
+    assert np.allclose(trace(r, "delay"), tau, rtol=1e-9)
+    assert np.allclose(trace(r, "depth_of_cut"), p.feed_velocity * tau, rtol=1e-9)
+
+
+def test_static_equilibrium_of_a_one_node_string():
+    # the one-node branch of the chain (bit = string, held by the top drive alone): at the
+    # steady start the top spring carries the buoyed weight less the WOB, and the node does not
+    # accelerate (a cheap run, so the NUMBA_DISABLE_JIT coverage run reaches this branch too)
+    m, j = 2000.0, 5.0
+    p = make_params(dict(SOFT, lumped={"node_mass": [m], "node_inertia": [j],
+                                       "element_axial_stiffness": [],
+                                       "element_torsional_stiffness": []}))
+    r = run_point(p, Solver(dt=1e-4, t_end=0.01), Output(stride=1))
+    _, wob, _ = steady_law(p)
+    weight = (1 - p.mud_density / p.steel_density) * p.gravity * m
+    assert trace(r, "hook_load")[0] == pytest.approx(weight - wob, rel=1e-9)
+    assert abs(trace(r, "bit_axial_acceleration")[0]) < 1e-9 * wob / m

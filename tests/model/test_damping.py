@@ -179,6 +179,7 @@ def log_decrement(t, x, count=5):
     return delta / math.sqrt(4 * math.pi ** 2 + delta ** 2), (times[-1] - times[0]) / count
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 @pytest.mark.parametrize("alpha, beta", [(8.0, 5e-4), (0.0, 2e-3)])
 def test_free_decay_of_the_first_modes_gives_the_modal_damping(alpha, beta, monkeypatch):
     # the kernel integrates the drill string released from its first axial and first torsional

@@ -13,6 +13,7 @@ from cpd_sweep.model.state import read_state
 from cpd_sweep.physics.layout import TRACE_NAMES
 from cpd_sweep.run import run_case, simulate
 
+pytestmark = pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 DT, STRIDE = 1e-4, 10
 # the paper preset from rest sticks (70 % of the first second, turning backwards, off bottom
 # 30 %), so every switch of the law fires; the CPD tool comes on at 0.8 s over a 0.2 s ramp, so
