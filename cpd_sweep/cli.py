@@ -251,11 +251,17 @@ def _dry_run(sweep, args) -> int:
                 print(f"    {key}: {_listed(zipped)}")
     s = sweep.solver
     print(f"solver: dt {s.dt} s, t_end {s.t_end} s, t_transient {s.t_transient} s")
+    parallel = grid.size
+    if sweep.continuation is not None:
+        cont = sweep.continuation
+        parallel = grid.size // len(grid.axes[grid.dims.index(cont.axis)])
+        print(f"continuation: along {cont.axis}, {cont.direction}: {parallel} lines of "
+              f"{grid.size // parallel} points, each point t_end from the end of the one before")
     nodes = sorted({int(n) // 4 for n in costs.n_states})
     print(f"cost: {costs.total_steps:.4g} steps, {costs.state_steps:.4g} state-steps "
           f"(steps x states summed over points; nodes {nodes[0]}"
           + (f"-{nodes[-1]}" if len(nodes) > 1 else "") + ")")
-    wall = costs.seconds() / min(workers, grid.size) if not is_address(sched) else None
+    wall = costs.seconds() / min(workers, parallel) if not is_address(sched) else None
     print(f"time: roughly {_duration(costs.seconds())} of kernel time at {NS_PER_STATE_STEP:g} ns"
           f" per state-step" + (f", {_duration(wall)} on {workers} worker(s)" if wall else ""))
     n_time = header_for(sweep)["n_time"]

@@ -8,7 +8,8 @@ import math
 from dataclasses import dataclass
 
 from cpd_sweep.model.chain import build_chain
-from cpd_sweep.model.point import resolve_dt
+from cpd_sweep.model.point import history_span, resolve_dt
+from cpd_sweep.numerics.history import ring_size
 
 
 @dataclass(frozen=True)
@@ -45,3 +46,10 @@ def plan_point(p, solver=None) -> PointPlan:
     except ValueError as exc:
         return PointPlan(chain.n_nodes, error=str(exc))
     return PointPlan(chain.n_nodes, dt, step_count(solver.t_end, dt))
+
+
+def state_size(p, solver, dt: float) -> int:
+    """Floats of the final state a run of step ``dt`` [s] saves (``model.state``): four per
+    node and four per slot of its delay history ring, plus nine scalars."""
+    dphi = solver.history_resolution * p.rotary_speed * dt
+    return 4 * build_chain(p).n_nodes + 4 * ring_size(history_span(p, solver), dphi) + 9

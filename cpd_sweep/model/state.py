@@ -146,23 +146,32 @@ def _from_dataset(ds: xr.Dataset, point: dict | None, source: str) -> State:
     absent = [n for n in _STATE_NAMES if n not in ds.variables]
     if absent:
         raise ValueError(f"{source}: holds no saved final state (no {absent[0]}); single-run "
-                         "results of this version save one, sweep results do not yet")
+                         "results of this version save one, sweep results with [output] "
+                         "save_state = true (and every continuation sweep)")
     ds = _select(ds, point, source)
     if "status" in ds and int(ds["status"]) != 0:
         raise ValueError(f"{source}: its run did not end ok (status "
                          f"{int(ds['status'])}); a diverged state cannot be continued")
-    y = np.concatenate([ds[name].values for name, _, _ in NODE_VARS]).astype(np.float64)
-    hist = np.stack([ds[name].values for name, _, _, _ in RING_VARS]).astype(np.float64)
+    # a sweep result pads the states of its smaller points with NaN (sweep.states)
+    y = _unpadded(np.stack([ds[name].values for name, _, _ in NODE_VARS])).ravel()
+    hist = _unpadded(np.stack([ds[name].values for name, _, _, _ in RING_VARS]))
     meta = np.array([float(ds["state_history_front_angle"]),
                      float(ds["state_history_front_index"]),
                      float(ds["state_history_angle_step"])])
     m = hist.shape[1]
-    if m & (m - 1) or not np.all(np.isfinite(y)):
+    if not m or m & (m - 1) or not np.all(np.isfinite(y)):
         raise ValueError(f"{source}: the saved state is damaged (ring size {m} not a power "
                          "of two, or non-finite node values)")
     return State(np.ascontiguousarray(y), np.ascontiguousarray(hist), meta,
                  float(ds["state_time"]), float(ds["state_time_origin"]),
                  int(ds["state_step"]), float(ds["state_dt"]), source)
+
+
+def _unpadded(block: np.ndarray) -> np.ndarray:
+    """``block`` (rows, n) as float64 without its trailing all-NaN columns."""
+    block = np.asarray(block, np.float64)
+    filled = np.flatnonzero(~np.isnan(block).all(axis=0))
+    return block[:, :filled[-1] + 1 if filled.size else 0]
 
 
 def check_compatible(state: State, n_nodes: int, span: float) -> None:

@@ -20,6 +20,7 @@ from cpd_sweep.model.dataset import git_commit
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.sweep import store
 from cpd_sweep.sweep.journal import Journal, PointStatus, check_resumable, journal_path
+from cpd_sweep.sweep.continuation import line_segments, run_segment, segment_size
 from cpd_sweep.sweep.preflight import check_sweep
 from cpd_sweep.sweep.schedule import (
     Progress,
@@ -30,7 +31,7 @@ from cpd_sweep.sweep.schedule import (
     scheduler_client,
 )
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_chunk_size, load_sweep
-from cpd_sweep.sweep.tasks import single_threaded_blas, warm_up
+from cpd_sweep.sweep.tasks import run_chunk, single_threaded_blas, warm_up
 
 
 class IncompleteSweep(RuntimeError):
@@ -133,6 +134,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
             before = len(journal.points)
             n_chunk = (compute.chunk_size if compute.chunk_size != "auto"
                        else chunk_size_for(sweep, todo, compute.workers))
+            if sweep.continuation is not None and compute.chunk_size == "auto":
+                n_chunk = segment_size(sweep, todo)  # consecutive points of one line
             skipped = (f"; {journal.skipped} damaged journal records skipped (their points "
                        "are computed again)" if journal.skipped else "")
             journal.event(f"{'resume' if resumed else 'run'}: {command or 'execute'} "
@@ -149,13 +152,18 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                 progress.update(records)
 
             trace_rows = tuple(TRACE_NAMES.index(n) for n in sweep.output.traces)
-            chunks = [[(i, sweep.grid.overrides(i)) for i in part]
-                      for part in chunked(todo, n_chunk)]
+            if sweep.continuation is None:
+                chunks, after, task = [[(i, sweep.grid.overrides(i)) for i in part]
+                                       for part in chunked(todo, n_chunk)], None, run_chunk
+            else:  # chains of tasks along the lines, from the last point on disk
+                (chunks, after), task = line_segments(sweep, journal.points, n_chunk), \
+                    run_segment
             t_fan = time.perf_counter()
             if chunks:
                 _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
-                                  trace_rows, prime_limits(sweep, todo), sweep.start),
-                         compute, on_result, progress.begin, client)
+                                  trace_rows, prime_limits(sweep, todo), sweep.start,
+                                  sweep.output.save_state),
+                         compute, on_result, progress.begin, client, task, after)
         except BaseException:
             journal.close()
             raise

@@ -67,7 +67,8 @@ class Axis:
     sets : dict of str to tuple
         Parameter name -> its value at each coordinate position (SI units; for a parameter
         axis this includes the parameter itself, then zipped and tied parameters).
-    kind : {"parameter", "label"}
+    kind : {"parameter", "label", "direction"} (direction: the up / down axis of a
+        continuation sweep, which sets no parameter)
     """
 
     name: str
@@ -88,6 +89,8 @@ class Axis:
         f = field_of(self.name)
         if self.kind == "parameter" and f is not None:
             return f.long_name
+        if self.kind == "direction":  # added by [continuation] direction = "both"
+            return "direction of the continuation: up (the axis ascending) or down"
         return f"{self.name}: label of the zipped settings of {', '.join(self.sets)}"
 
 

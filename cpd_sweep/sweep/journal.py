@@ -12,7 +12,8 @@ nothing written) and fsyncs at least every :data:`SYNC_INTERVAL` seconds (for a 
 
 Records: ``H`` the header (what must match to resume: the sweep file's sha256, grid and output
 sizes), ``E`` a history line, ``P`` one grid point (JSON metadata, then the float64 summary,
-float64 time row and float32 traces as raw little-endian bytes).
+float64 time row and float32 traces, and the final state if kept (``sweep.states``), as raw
+little-endian bytes).
 """
 from __future__ import annotations
 
@@ -30,6 +31,8 @@ import numpy as np
 
 from cpd_sweep.io import is_no_space, no_space
 from cpd_sweep.model.solver import Status
+from cpd_sweep.model.state import State
+from cpd_sweep.sweep.states import decode_state, encode_state
 
 MAGIC = b"CPJ1"
 FRAME = struct.Struct("<4scII")  # magic, kind (H header, E event, P point), length, crc32
@@ -61,6 +64,7 @@ class PointRecord:
     summary : float64 (len(SUMMARY_NAMES),); time : float64 (n_time,) [s] or None;
     traces : float32 (n_traces, n_time) or None; dt [s]; n_steps; n_nodes;
     history_out_of_range : count of clamped delay look-ups; elapsed : wall time in run_point [s]
+    state : the point's final ``state.State`` (``output.save_state``, points that ended ok)
     """
 
     index: int
@@ -74,6 +78,7 @@ class PointRecord:
     n_nodes: int = 0
     history_out_of_range: int = 0
     elapsed: float = 0.0
+    state: State | None = None
 
 
 def journal_path(out: str | Path) -> Path:
@@ -89,14 +94,17 @@ def _frame(kind: bytes, payload: bytes) -> bytes:
 def _encode_point(r: PointRecord) -> bytes:
     n_time = 0 if r.time is None else r.time.size
     n_tr = 0 if r.traces is None else r.traces.shape[0]
+    state_meta, state_bytes = encode_state(r.state)
     meta = json.dumps(dict(index=r.index, status=r.status, message=r.message, dt=r.dt,
                            n_steps=r.n_steps, n_nodes=r.n_nodes, elapsed=r.elapsed,
                            history_out_of_range=r.history_out_of_range,
-                           n_summary=r.summary.size, n_time=n_time, n_traces=n_tr)).encode()
+                           n_summary=r.summary.size, n_time=n_time, n_traces=n_tr,
+                           state=state_meta)).encode()
     parts = [struct.pack("<I", len(meta)), meta, np.ascontiguousarray(r.summary, "<f8").tobytes()]
     if n_time:
         parts.append(np.ascontiguousarray(r.time, "<f8").tobytes())
         parts.append(np.ascontiguousarray(r.traces, "<f4").tobytes())
+    parts.append(state_bytes)
     return b"".join(parts)
 
 
@@ -112,9 +120,11 @@ def _decode_point(payload: bytes) -> PointRecord:
         off += 8 * meta["n_time"]
         traces = np.frombuffer(payload, "<f4", meta["n_time"] * meta["n_traces"], off)
         traces = traces.reshape(meta["n_traces"], meta["n_time"]).copy()
+        off += 4 * meta["n_time"] * meta["n_traces"]
     return PointRecord(meta["index"], meta["status"], meta["message"], summary, t, traces,
                        meta["dt"], meta["n_steps"], meta["n_nodes"],
-                       meta["history_out_of_range"], meta["elapsed"])
+                       meta["history_out_of_range"], meta["elapsed"],
+                       decode_state(meta.get("state"), payload, off))
 
 
 class JournalContents(NamedTuple):
@@ -197,8 +207,8 @@ def check_resumable(path: str | Path, header: dict) -> JournalContents:
             f"(sha256 {old.get('sweep_sha256', '?')[:12]}..., the file now has "
             f"{header['sweep_sha256'][:12]}...); restore the file, or start over with "
             "--fresh")
-    for key in ("summary_names", "n_points", "n_time"):
-        if old.get(key) != header[key]:
+    for key in ("summary_names", "n_points", "n_time", "save_state"):
+        if old.get(key, False if key == "save_state" else None) != header[key]:
             raise ValueError(f"--resume: {path} has {key} = {old.get(key)!r}, this "
                              f"version of cpd_sweep makes {header[key]!r}; use --fresh")
     return found

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.outputs import N_TRACES
-from cpd_sweep.model.plan import plan_point
+from cpd_sweep.model.plan import plan_point, state_size
 from cpd_sweep.model.solver import check_output, check_solver
 from cpd_sweep.sweep.grid import cost_groups
 from cpd_sweep.sweep.store import header_for
@@ -143,7 +143,7 @@ def sweep_memory(sweep, compute) -> tuple[int, int]:
         _check_eigen_memory(p, n_nodes)
     n_time = header_for(sweep)["n_time"]
     k = len(output.traces)
-    driver = grid.size * (n_time * (8 + 8 * k) + POINT_BYTES)
+    driver = grid.size * (n_time * (8 + 8 * k) + POINT_BYTES + _state_bytes(sweep))
     if is_address(compute.scheduler):
         return driver, 0
     n_workers = 1 if compute.scheduler == "synchronous" else compute.workers
@@ -152,6 +152,20 @@ def sweep_memory(sweep, compute) -> tuple[int, int]:
     per_worker = (8 * N_TRACES * n_time + min(chunk, grid.size) * n_time * (8 + 4 * k)
                   + EIGEN_BYTES_PER_NODE2 * n_nodes ** 2)
     return driver, min(n_workers, grid.size) * per_worker
+
+
+def _state_bytes(sweep) -> int:
+    """Bytes of the largest final state a point saves (0 without ``output.save_state``): the
+    driver holds one per point, in its record and in the results' state_* variables."""
+    if not sweep.output.save_state:
+        return 0
+    most = 0
+    for index in cost_groups(sweep.grid, sweep.solver)[0].tolist():  # one per string and dt
+        p = merged_params(sweep.preset, sweep.grid.overrides(index), prefix="")
+        plan = plan_point(p, sweep.solver)
+        if not plan.error:
+            most = max(most, state_size(p, sweep.solver, plan.dt))
+    return 2 * 8 * most
 
 
 def check_sweep(sweep, out: str | Path, compute) -> None:

@@ -149,17 +149,26 @@ def scheduler_client(compute: Compute, warm: bool = True):
 
 
 def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None,
-             client=None) -> None:
-    """Run ``run_chunk(chunk, *args)`` for every chunk; ``on_result(records)`` in the driver
+             client=None, task=run_chunk, after=None) -> None:
+    """Run ``task(chunk, *args)`` for every chunk; ``on_result(records)`` in the driver
     as each finishes. A task that dies (e.g. a killed worker) fails its points, not the sweep.
     ``on_start()`` is called just before the first task is submitted. ``client``: from
-    :func:`scheduler_client` (None for the local schedulers)."""
+    :func:`scheduler_client` (None for the local schedulers). With ``after`` (continuation
+    sweeps, ``continuation.line_segments``) a task is ``task(chunk, previous, *args)``:
+    ``previous`` is the result of chunk number ``after[k]`` (it waits for it), or
+    ``after[k]`` itself if that is None or a list of records."""
     import dask
 
     token = uuid.uuid4().hex[:8]
     keys = {f"cpd-chunk-{token}-{k}": c for k, c in enumerate(chunks)}
-    tasks = [dask.delayed(run_chunk, pure=False)(c, *args, dask_key_name=key)
-             for key, c in keys.items()]
+    tasks = []
+    for k, (key, c) in enumerate(keys.items()):
+        if after is None:
+            tasks.append(dask.delayed(task, pure=False)(c, *args, dask_key_name=key))
+            continue
+        prev = after[k]
+        prev = tasks[prev] if isinstance(prev, int) else dask.delayed(prev, traverse=False)
+        tasks.append(dask.delayed(task, pure=False)(c, prev, *args, dask_key_name=key))
     if client is None:
         from dask.callbacks import Callback
 

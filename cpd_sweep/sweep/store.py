@@ -19,6 +19,7 @@ from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
 from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model.outputs import TRACE_NAMES, TRACE_VARS
 from cpd_sweep.sweep.grid import field_of
+from cpd_sweep.sweep.states import state_data
 from cpd_sweep.sweep.journal import (
     STATUS_ATTRS,
     Journal,
@@ -43,7 +44,7 @@ def header_for(sweep) -> dict:
     return {"format": 1, "sweep_name": sweep.name, "sweep_sha256": sweep.sha256,
             "n_points": sweep.grid.size, "shape": list(sweep.grid.shape),
             "summary_names": list(SUMMARY_NAMES), "trace_names": list(out.traces),
-            "n_time": n_time}
+            "n_time": n_time, "save_state": out.save_state}
 
 
 def _attrs(var, **extra) -> dict:
@@ -91,7 +92,8 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
                 f = field_of(key)
                 coords[key] = (axis.name, np.array(vals), {"units": f.units,
                                                            "long_name": f.long_name})
-    window = f"t >= {solver.t_transient} s"
+    window = (f"t >= {solver.t_transient} s" if sweep.continuation is None  # else relative
+              else f"t >= the point's start + {solver.t_transient} s")
     data = {}
     by_name = dict(zip(SUMMARY_NAMES, summary))
     for var in SUMMARY_VARS:
@@ -113,6 +115,10 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
     data["n_nodes"] = grid_var(n_nodes, {"units": "1", "long_name": "lumped nodes incl. bit"})
     data["history_out_of_range"] = grid_var(clamped, {
         "units": "1", "long_name": "delay-history look-ups clamped (deep backward rotation)"})
+    if out.save_state:  # the points' final states, to start runs from (sweep.states)
+        state_vars, state_dims = state_data(dims, shape, points)
+        data.update(state_vars)
+        coords.update(state_dims)
     if n_time:
         coords["time"] = ("time", time_axis, {"units": "s", "long_name": "time",
                                               "standard_name": "time"})
@@ -135,7 +141,12 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
                    f"t_end={solver.t_end} s, t_transient={solver.t_transient} s, "
                    f"dt_safety={solver.dt_safety}, history_resolution="
                    f"{solver.history_resolution}, history_sectors={solver.history_sectors}"),
-        "output": f"traces={','.join(out.traces) or 'none'}, stride={out.stride} steps",
+        "output": f"traces={','.join(out.traces) or 'none'}, stride={out.stride} steps"
+                  + (", final states saved" if out.save_state else ""),
+        **({"continuation": f"axis={sweep.continuation.axis}, direction="
+                            f"{sweep.continuation.direction}; each point runs t_end from its "
+                            "start (the previous point's final state)"}
+           if sweep.continuation else {}),
         "n_points": n,
         **{f"n_{k}": v for k, v in counts.items()},
         "t_transient": float(solver.t_transient),  # s: start of the summaries' window

@@ -3,8 +3,9 @@
 Tables: ``[sweep]`` (name, description, preset), ``[params]`` (overrides of the preset, SI),
 ``[axes]`` (one entry per output dimension), ``[solver]``, ``[output]`` (summary, traces,
 stride, reference), ``[compute]`` (scheduler, workers, chunk_size), an optional
-``[severity]`` grading table and an optional ``[initial]`` (``from_file``, ``point``: every
-point with ``initial_state = "file"`` starts from that saved state, as a case file does). The
+``[severity]`` grading table, an optional ``[initial]`` (``from_file``, ``point``: every
+point with ``initial_state = "file"`` starts from that saved state, as a case file does) and an
+optional ``[continuation]`` (:mod:`cpd_sweep.sweep.continuation`). The
 axes are parsed by :mod:`cpd_sweep.sweep.axes`. Every unknown key, empty axis or impossible
 value raises ``ValueError`` naming its key path, and every grid point's parameters are
 validated, before anything is compiled or run.
@@ -13,7 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from cpd_sweep.config import (
@@ -32,11 +33,13 @@ from cpd_sweep.model.point import check_start
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.model.state import State, read_state
 from cpd_sweep.sweep.axes import MAX_POINTS, parse_axes
+from cpd_sweep.sweep.continuation import Continuation, parse_continuation, point_solver
 from cpd_sweep.sweep.grid import Grid, validate_points
 
-TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial")
+TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial",
+          "continuation")
 HEAD_KEYS = ("name", "description", "preset")
-OUTPUT_KEYS = ("summary", "traces", "stride", "reference")
+OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state")
 COMPUTE_KEYS = ("scheduler", "workers", "chunk_size")
 SCHEDULERS = ("distributed", "synchronous", "threads", "processes")
 TRACEABLE = TRACE_NAMES[1:]  # row 0 is time, always the coordinate
@@ -56,12 +59,14 @@ class Compute:
 @dataclass(frozen=True)
 class SweepOutput:
     """What goes into the results file: summary names, trace names, trace stride (steps),
-    and the reference point of ``rop_gain`` (axis name -> coordinate value) or None."""
+    the reference point of ``rop_gain`` (axis name -> coordinate value) or None, and whether
+    the points' final states are saved (``sweep.states``)."""
 
     summary: tuple = SUMMARY_NAMES
     traces: tuple = ()
     stride: int = 10
     reference: dict | None = None
+    save_state: bool = False
 
     @property
     def kernel_output(self) -> Output:
@@ -85,6 +90,7 @@ class Sweep:
     sha256: str
     path: str = ""
     start: State | None = None  # the saved state of [initial] from_file
+    continuation: Continuation | None = None  # the [continuation] table
 
 
 def is_address(s: str) -> bool:
@@ -132,7 +138,10 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
                 raise ValueError(f"output.reference.{key} = {val!r}: not a value of the axis; "
                                  f"values: {', '.join(map(str, axes[key].values))}")
             ref[key] = match[0]
-    return SweepOutput(out["summary"], out["traces"], stride, ref)
+    save = table.get("save_state", False)
+    if not isinstance(save, bool):
+        raise ValueError(f"output.save_state = {save!r}: must be true or false")
+    return SweepOutput(out["summary"], out["traces"], stride, ref, save)
 
 
 def is_chunk_size(value) -> bool:
@@ -200,6 +209,15 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
     severity = _parse_severity(doc["severity"]) if "severity" in doc else None
     compute = _parse_compute(doc.get("compute", {}))
     validate_points(grid, preset)
+    continuation = None
+    if "continuation" in doc:
+        if doc.get("output", {}).get("save_state") is False:
+            raise ValueError("output.save_state = false: a continuation sweep always saves its "
+                             "points' final states (each point starts from the one before, "
+                             "--resume from the journal's); remove the key")
+        continuation, grid = parse_continuation(doc["continuation"], grid, preset, solver,
+                                                output)
+        output = replace(output, save_state=True)
     digest = hashlib.sha256(text.encode())
     start = None
     if from_file is not None and output.traces:
@@ -209,10 +227,11 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
         start = read_state(from_file, point)
         digest.update(Path(from_file).read_bytes())
         first = merged_params(preset, grid.overrides(0), prefix="")
-        if first.initial_state == "file":
-            check_start(first, solver, start)
+        if first.initial_state == "file":  # a continuation point runs t_end from its start
+            check_start(first, solver if continuation is None
+                        else point_solver(solver, start.time), start)
     return Sweep(name, str(head.get("description", "")), preset, grid, solver, output, compute,
-                 severity, text, digest.hexdigest(), str(path), start)
+                 severity, text, digest.hexdigest(), str(path), start, continuation)
 
 
 def load_sweep(path: str | Path, max_points: int = MAX_POINTS) -> Sweep:

@@ -49,7 +49,8 @@ single_threaded_blas = _SingleThreadedBlas()
 
 
 def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
-              trace_rows: tuple, limits: dict | None = None, start_state=None) -> list:
+              trace_rows: tuple, limits: dict | None = None, start_state=None,
+              keep_state: bool = False) -> list:
     """Run grid points (the dask task); a failing point becomes a record, never an exception.
 
     Parameters
@@ -60,6 +61,7 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     limits : stability limits the driver solved already (``stability.known_limits``)
     start_state : state.State of ``[initial] from_file``, for the points with initial_state
         "file"
+    keep_state : keep each ok point's final state in its record (``output.save_state``)
 
     Returns
     -------
@@ -68,13 +70,14 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     with single_threaded_blas:
         remember_limits(limits or {})
         return [_point_record(index, overrides, preset, solver, output, trace_rows,
-                              start_state) for index, overrides in points]
+                              start_state, keep_state) for index, overrides in points]
 
 
 def _point_record(index, overrides, preset, solver, output, trace_rows,
-                  start_state=None) -> PointRecord:
+                  start_state=None, keep_state: bool = False) -> PointRecord:
     """One grid point run into its record; a failure becomes a ``failed`` record.
-    ``start_state`` is used by the points whose ``initial_state`` is ``"file"``."""
+    ``start_state`` is used by the points whose ``initial_state`` is ``"file"``;
+    ``keep_state``: the record keeps the final state of a point that ended ok."""
     start = time.perf_counter()
     try:
         p = merged_params(preset, overrides)
@@ -94,7 +97,8 @@ def _point_record(index, overrides, preset, solver, output, trace_rows,
         index, PointStatus.non_finite if bad else PointStatus.ok, "; ".join(msg), r.summary,
         r.traces[0].copy() if has else None,
         r.traces[list(trace_rows)].astype("float32") if has else None, r.dt, r.n_steps,
-        r.n_nodes, r.history_out_of_range, time.perf_counter() - start)
+        r.n_nodes, r.history_out_of_range, time.perf_counter() - start,
+        r.final_state if keep_state and not bad else None)
 
 
 def _nan_summary():

@@ -169,6 +169,8 @@ SHIPPED = {
     "fig09_10": ("paper", {"mode": ("none", "cpd")}),
     "fig11": ("paper", {"axial_impact_amplitude": (0.0, 2.5e3, 5e3, 7.5e3, 10e3),
                        "torsional_impact_amplitude": (0.0, 500.0, 1000.0)}),
+    "fig11_continuation": ("paper", {"axial_impact_amplitude": (0.0, 2.5e3, 5e3, 7.5e3, 10e3),
+                                     "direction": ("up", "down")}),
     "fig12": ("paper", {"torsional_impact_amplitude": (0.0, 250.0, 500.0, 750.0, 1000.0),
                        "axial_impact_amplitude": (0.0, 5e3, 10e3)}),
     "fig13": ("paper", {"impact_frequency": (10.0, 20.0, 30.0, 40.0, 50.0)}),
@@ -192,7 +194,8 @@ def test_shipped_sweep_matches_the_paper(name, capsys):
     assert {a.name: a.values for a in s.grid.axes} == axes
     # a 30 s window as in the paper: on the grown state of the steady start (200-500 s), or
     # for fig05 (from rest) after the start-up
-    t_end = 180.0 if name == "fig05" else 600.0
+    # a continuation point runs 300 s from the end of the one before (docs/sweeps.md)
+    t_end = {"fig05": 180.0, "fig11_continuation": 300.0}.get(name, 600.0)
     assert (s.solver.dt, s.solver.t_end, s.solver.t_transient) == (1e-4, t_end, t_end - 30.0)
     from cpd_sweep.config import merged_params
     for i in range(s.grid.size):
@@ -205,8 +208,12 @@ def test_shipped_sweep_matches_the_paper(name, capsys):
             assert s.output.reference == {"mode": "none"}
         if name == "fig13":
             assert (p.axial_impact_amplitude, p.torsional_impact_amplitude) == (5e3, 1000.0)
-        if name in ("fig11", "fig12"):
+        if name in ("fig11", "fig12", "fig11_continuation"):
             assert p.impact_frequency == 20.0
+        if name == "fig11_continuation":  # from rest, stick-slip first, then the tool
+            assert (p.initial_state, p.torsional_impact_amplitude) == ("rest", 1000.0)
+            assert (p.impact_start_time, p.impact_ramp_time) == (60.0, 1.0)
+            assert s.continuation.axis == "axial_impact_amplitude"
         if name == "fig14":
             assert p.contact_stress == p.intrinsic_specific_energy
         else:  # Sec. 4.1.1 soft rock, else the Sec. 4.1.2 hard rock
