@@ -262,3 +262,56 @@ def test_axes_a_state_cannot_be_carried_along_are_refused(axis, along, message):
     with pytest.raises(ValueError) as err:
         parse_sweep(text)
     assert message in str(err.value)
+
+
+# 16 lines (8 Ft x up / down) of 25 points of about 3 ms each (41 nodes, 0.9 s per point): as test_sweep_resume's
+# KILL sweep, long enough for the kill to land part-way.
+KILL = edit(edit(edit(CONT, "element_length = 200.0", "element_length = 50.0"),
+                 "axial_impact_amplitude = [5e3, 0.0, 2.5e3]\n"
+                 "torsional_impact_amplitude = [0.0, 1000.0]",
+                 "axial_impact_amplitude = {start = 0.0, stop = 5e3, num = 25}\n"
+                 "torsional_impact_amplitude = {start = 0.0, stop = 1000.0, num = 8}"),
+            "t_end = 0.3", "t_end = 0.9")
+
+
+def test_a_killed_continuation_sweep_resumes_to_the_uninterrupted_result(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from cpd_sweep.sweep.store import read_journal
+    f, out = tmp_path / "kill.toml", tmp_path / "kill.nc"
+    f.write_text(KILL)
+    jpath = journal_path(out)
+    cmd = [sys.executable, "-m", "cpd_sweep", str(f), "-o", str(out), "-q"]
+    proc = subprocess.Popen(cmd + ["--scheduler", "synchronous", "--chunk-size", "1"],
+                            cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and proc.poll() is None:
+        if jpath.exists() and len(read_journal(jpath)[2]) >= 20:
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, f"finished before it could be killed: {proc.stderr.read()}"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    on_disk = read_journal(jpath)[2]
+    assert 20 <= len(on_disk) < 400 and all(r.state is not None for r in on_disk.values())
+    proc = subprocess.run(cmd + ["--resume", "--scheduler", "threads", "--chunk-size", "3"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    straight = execute(parse_sweep(KILL), tmp_path / "straight.nc", quiet=True)
+    xr.testing.assert_identical(data_only(xr.load_dataset(out)),
+                                data_only(xr.load_dataset(straight.path)))
+
+
+def test_the_dry_run_names_the_lines(tmp_path, capsys):
+    from cpd_sweep import cli
+    f = tmp_path / "cont.toml"
+    f.write_text(CONT)
+    assert cli.main([str(f), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "grid: 12 points = axial_impact_amplitude 3 x torsional_impact_amplitude 2 x " \
+           "direction 2" in out
+    assert "continuation: along axial_impact_amplitude, both: 4 lines of 3 points" in out
