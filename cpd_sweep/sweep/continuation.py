@@ -25,6 +25,7 @@ from cpd_sweep.config import merged_params
 from cpd_sweep.model.params import check_keys, suggest
 from cpd_sweep.model.plan import plan_point
 from cpd_sweep.model.point import history_span
+from cpd_sweep.model.stability import remember_limits
 from cpd_sweep.sweep.grid import Axis, Grid, groups
 from cpd_sweep.sweep.journal import PointRecord, PointStatus
 from cpd_sweep.sweep.tasks import _nan_summary, _point_record, single_threaded_blas
@@ -167,15 +168,13 @@ def run_segment(points: list, previous, preset, solver, output, trace_rows: tupl
     ok is not run: it fails with a message naming that point. Other arguments as
     :func:`cpd_sweep.sweep.tasks.run_chunk`.
     """
-    from cpd_sweep.model.stability import remember_limits
     with single_threaded_blas:
         remember_limits(limits or {})
         prev = previous[-1] if previous else None
         records = []
         for index, overrides, before in points:
             if prev is None:
-                first = merged_params(preset, overrides)
-                t = start_state.time if first.initial_state == "file" else 0.0
+                t = 0.0 if start_state is None else _start_time(preset, overrides, start_state)
                 rec = _point_record(index, overrides, preset, point_solver(solver, t), output,
                                     trace_rows, start_state, keep_state)
             elif prev.status != PointStatus.ok or prev.state is None:
@@ -187,6 +186,16 @@ def run_segment(points: list, previous, preset, solver, output, trace_rows: tupl
             records.append(rec)
             prev = rec
         return records
+
+
+def _start_time(preset, overrides, start_state) -> float:
+    """When the first point of a line starts [s]: the file's time for a file start, else 0
+    (parameters that do not merge fail in ``_point_record``, with their message)."""
+    try:
+        from_file = merged_params(preset, overrides).initial_state == "file"
+    except ValueError:
+        from_file = False
+    return start_state.time if from_file else 0.0
 
 
 NOT_RUN = "not run: "

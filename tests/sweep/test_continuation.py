@@ -315,3 +315,25 @@ def test_the_dry_run_names_the_lines(tmp_path, capsys):
     assert "grid: 12 points = axial_impact_amplitude 3 x torsional_impact_amplitude 2 x " \
            "direction 2" in out
     assert "continuation: along axial_impact_amplitude, both: 4 lines of 3 points" in out
+
+
+def test_lines_started_from_a_file_run_t_end_from_the_saved_time(reference, tmp_path):
+    out, ds = reference
+    where = {"axial_impact_amplitude": 5e3, "torsional_impact_amplitude": 0.0,
+             "direction": "up"}
+    text = edit(edit(CONT, 'initial_state = "rest"\n', ""), "[solver]",
+                f'[initial]\nfrom_file = "{out}"\npoint = {{axial_impact_amplitude = 5e3, '
+                'torsional_impact_amplitude = 0.0, direction = "up"}\n[solver]')
+    got = execute(parse_sweep(text), tmp_path / "f.nc", quiet=True).dataset
+    start = read_state(out, where)
+    assert start.time == 0.9
+    state = start
+    for fa in FA[::-1]:  # the down line at Ft = 1000 N m, by hand from the saved state
+        s = dataclasses.replace(SOLVER, t_end=state.time + 0.3, t_transient=state.time + 0.1)
+        p = {"element_length": 200.0, "impact_frequency": 20.0, "initial_state": "file",
+             "axial_impact_amplitude": fa, "torsional_impact_amplitude": 1000.0}
+        r = run_point(merged_params("hard", p), s, Output(stride=0), state)
+        assert_point_is(got, {"axial_impact_amplitude": fa, "direction": "down",
+                              "torsional_impact_amplitude": 1000.0}, r)
+        state = r.final_state
+    assert state.time == pytest.approx(1.8)
