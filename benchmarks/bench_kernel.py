@@ -47,7 +47,8 @@ def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None
     from cpd_sweep.model.params import make_params
     from cpd_sweep.model.point import chain_table, run_record
     from cpd_sweep.model.solver import Output, Solver
-    from cpd_sweep.numerics.accumulate import N_ACC
+    from cpd_sweep.numerics.accumulate import acc_length
+    from cpd_sweep.numerics.slow import slow_samples
     from cpd_sweep.numerics.history import history_init, ring_size
     from cpd_sweep.physics.layout import N_DIAG, N_TRACES
 
@@ -71,9 +72,9 @@ def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None
         work = np.zeros((6, max(4 * n, n + N_DIAG)))
         trace = np.zeros((N_TRACES, n_out))
         summary = np.zeros(len(SUMMARY_NAMES))
+        acc = np.zeros(acc_length(slow_samples(rec.omega_impact[0], rec.Fa[0], rec.Ft[0], dt)))
         start = time.perf_counter()
-        status = kernels.integrate(rec[0], tab, y, hist, meta, work, trace, np.zeros(N_ACC),
-                                   summary)
+        status = kernels.integrate(rec[0], tab, y, hist, meta, work, trace, acc, summary)
         elapsed = time.perf_counter() - start
         assert status == 0
         run.traces = trace

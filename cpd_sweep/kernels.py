@@ -13,6 +13,7 @@ from cpd_sweep.numerics.accumulate import acc_finalize, acc_reset, acc_update
 from cpd_sweep.numerics.history import history_record
 from cpd_sweep.numerics.jit import njit, njit_loop
 from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
+from cpd_sweep.numerics.slow import slow_samples
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       N_DIAG)
 from cpd_sweep.physics.rhs import chain_rows, rhs, state_views
@@ -56,7 +57,7 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         forces, then diagnostics)
     trace : (N_TRACES, n_out) float64, filled at every step ``k`` with ``step0 + k`` a multiple
         of ``stride`` (n_out may be 0); step ``k`` is at ``t = t0 + (step0 + k) dt``
-    acc : (N_ACC,) float64 accumulator scratch; summary : (N_SUMMARY,) float64 output
+    acc : (acc_length(slow_samples(omega_impact, Fa, Ft, dt)),) float64 accumulator scratch; summary : (N_SUMMARY,) float64 output
     Window for the summaries: every step ``n_transient <= step <= n_steps`` (both ends).
     """
     n = chain.shape[1]
@@ -73,7 +74,8 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     n_out = trace.shape[1]
     col = 0
     status = STATUS_OK
-    acc_reset(acc)
+    acc_reset(acc, max(p.n_steps - p.n_transient + 1, 0),
+              slow_samples(p.omega_impact, p.Fa, p.Ft, dt))
     for step in range(p.n_steps + 1):
         t = p.t0 + (p.step0 + step) * dt  # a restart continues the step count exactly
         rhs(t, y_v, k1_v, p, rows, hist, meta, f, diag)

@@ -14,6 +14,7 @@ import xarray as xr
 from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
 from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model.outputs import TRACE_VARS
+from cpd_sweep.model.regime import regime_variables
 from cpd_sweep.model.solver import Status
 from cpd_sweep.model.state import state_coords, state_variables
 
@@ -74,10 +75,11 @@ def provenance_attrs() -> dict:
 def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
                 case_text: str = "", severity=None, start_source: str = "") -> xr.Dataset:
     """One run as a Dataset: traces over ``time``, summaries and their severity grades (from
-    ``severity``, a ``grading.SeverityTable``; default the shipped reconstruction) as 0-d
-    variables, ``status``, and the final state (``state_*`` over ``node`` and
-    ``history_slot``, see ``cpd_sweep.model.state``) that a later run can start from;
-    ``start_source`` names the state this run started from, if any."""
+    ``severity``, a ``grading.SeverityTable``; default the shipped reconstruction) and the
+    regime flags (``model.regime``) as 0-d variables, ``status``, and the final state
+    (``state_*`` over ``node`` and ``history_slot``, see ``cpd_sweep.model.state``) that a
+    later run can start from; ``start_source`` names the state this run started from, if
+    any."""
     time = result.traces[0]
     data = {}
     for i, var in enumerate(TRACE_VARS[1:], start=1):
@@ -93,6 +95,8 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
         value = np.int8(value) if var.name.endswith("_level") else str(value)
         data[var.name] = ((), value, {"units": var.units, "long_name": var.long_name}
                           if var.units else {"long_name": var.long_name})
+    for name, (value, attrs) in regime_variables(grades).items():
+        data[name] = ((), np.int8(value), attrs)
     data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
     coords = {"time": ("time", time, {"units": "s", "long_name": "time",
                                       "standard_name": "time"})}

@@ -53,7 +53,11 @@ def initial_state(p, chain: Chain):
     - ``rest``: not turning and untwisted, axial static equilibrium on bottom with the steady
       WOB (the bit indented by the steady depth of cut into a flat hole bottom); the top drive
       moves at V0 and Omega0 from t = 0. An imposed channel moves at its imposed speed.
-    Both add the ``initial_bit_*_perturbation`` to the bit velocities.
+    - ``rolling``: untwisted (every angle 0) and turning rigidly at Omega0; axially the steady
+      state (static equilibrium under the steady WOB, all nodes at V0) with the steady history
+      before t = 0, so the bit cuts the steady depth at once while the string carries no
+      torque yet: the steady TOB decelerates the bit and the string winds up from t = 0.
+    All add the ``initial_bit_*_perturbation`` to the bit velocities.
     """
     n = chain.n_nodes
     d0, wob, tob = steady_loads(p)
@@ -66,6 +70,10 @@ def initial_state(p, chain: Chain):
         y[3 * n:] = p.rotary_speed
         th_b = y[3 * n - 1]
         hist = (th_b, u_b, p.feed_velocity / p.rotary_speed, 0.0, 1.0 / p.rotary_speed)
+    elif p.initial_state == "rolling":
+        y[n:2 * n] = p.feed_velocity
+        y[3 * n:] = p.rotary_speed
+        hist = (0.0, u_b, p.feed_velocity / p.rotary_speed, 0.0, 1.0 / p.rotary_speed)
     else:
         if p.axial_motion == "imposed":
             y[n:2 * n] = p.feed_velocity

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cpd_sweep.model.slow_metrics import GROWTH_BLOCKS, slow_metrics
 from cpd_sweep.numerics.accumulate import CROSSING_BAND, G0, RAD_S_TO_RPM
 
 
@@ -56,6 +57,13 @@ SUMMARY_VARS = (
     MetricVar("tob_rms_fluctuation", "N m", "standard deviation of torque on bit"),
     MetricVar("mse", "Pa", "mechanical specific energy (Teale), "
               "mean(WOB)/A + mean(TOB*omega)/(A*ROP) (NaN if ROP <= 0)"),
+    MetricVar("S1_slow", "1", "range of the slow bit rotary speed (moving average over one "
+              "impact period; the raw speed without impact) over twice the surface speed"),
+    MetricVar("growth_rate", "s-1", "exponential growth (+) or decay (-) rate of the RMS of the "
+              f"slow bit rotary speed about its block mean, fitted over {GROWTH_BLOCKS} equal "
+              "blocks from growth_fit_start to growth_fit_end (NaN: no oscillation to fit)"),
+    MetricVar("growth_fit_start", "s", "time of the first sample of the growth_rate fit"),
+    MetricVar("growth_fit_end", "s", "time of the last sample of the growth_rate fit"),
 )
 SUMMARY_NAMES = tuple(v.name for v in SUMMARY_VARS)
 
@@ -84,7 +92,8 @@ def _crossing_frequency(t, w, rotary_speed_ref):
 
 def summary_from_series(t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_speed,
                         bit_axial_displacement, weight_on_bit, torque_on_bit, *,
-                        rotary_speed_ref, bit_radius, t_transient, stick_threshold=0.1):
+                        rotary_speed_ref, bit_radius, t_transient, stick_threshold=0.1,
+                        slow_samples=0.0):
     """Summary metrics of one run from stored, equally spaced series (numpy reference).
 
     Parameters
@@ -112,6 +121,9 @@ def summary_from_series(t, bit_axial_acceleration, bit_axial_velocity, bit_rotar
         accumulators exactly these samples).
     stick_threshold : float, optional
         rad s-1; a sample is stuck when ``|omega| < stick_threshold``. Default 0.1.
+    slow_samples : float, optional
+        Length of the slow filter in samples (one impact period over the sample step, see
+        ``model.slow_metrics.slow_window``); 0 (the default) = no filter.
 
     Returns
     -------
@@ -157,6 +169,7 @@ def summary_from_series(t, bit_axial_acceleration, bit_axial_velocity, bit_rotar
     }
     for k in ("max", "min", "mean"):
         res[f"bit_speed_{k}_rpm"] = res[f"bit_speed_{k}"] * RAD_S_TO_RPM
+    res.update(slow_metrics(t, w, slow_samples, omega0))
     return {name: float(res[name]) for name in SUMMARY_NAMES}
 
 

@@ -136,9 +136,9 @@ SCHEMA: tuple[Field, ...] = (
       choices=("simulated", "imposed")),
     F("torsional_motion", "", "simulated", "torsional channel: simulated, or imposed at Omega0",
       choices=("simulated", "imposed")),
-    F("initial_state", "", "steady", "initial state: built (steady, rest) or the saved final "
-      "state of an earlier run (file; the file is named by [initial] from_file)",
-      choices=("steady", "rest", "file")),
+    F("initial_state", "", "steady", "initial state: built (steady, rest, rolling) or the saved "
+      "final state of an earlier run (file; the file is named by [initial] from_file)",
+      choices=("steady", "rest", "rolling", "file")),
     F("delay_rule", "", "previous_blade", "surface the depth of cut is measured from: the "
       "previous blade's path (the paper's Eq. 13-14) or the deepest of the last passes",
       choices=("previous_blade", "deepest_cut")),

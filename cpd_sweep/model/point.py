@@ -22,8 +22,9 @@ from cpd_sweep.model.state import (
     final_state,
     steps_between,
 )
-from cpd_sweep.numerics.accumulate import N_ACC
+from cpd_sweep.numerics.accumulate import acc_length
 from cpd_sweep.numerics.history import M_OUT_OF_RANGE, history_init, ring_size
+from cpd_sweep.numerics.slow import slow_samples
 from cpd_sweep.physics.layout import (
     LAW_CODES,
     MOTION_CODES,
@@ -182,7 +183,8 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
     traces = np.full((N_TRACES, trace_count(step0, n_steps, output.stride)), np.nan)
     summary = np.full(len(SUMMARY_NAMES), np.nan)
     work = np.zeros((6, max(4 * n, n + N_DIAG)))
+    acc = np.zeros(acc_length(slow_samples(rec.omega_impact[0], rec.Fa[0], rec.Ft[0], dt)))
     status = kernels.integrate(rec[0], chain_table(p, chain), y, hist, meta, work, traces,
-                               np.zeros(N_ACC), summary)
+                               acc, summary)
     return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[M_OUT_OF_RANGE]), n,
                      final_state(y, hist, meta, t0, step0 + n_steps, dt))

@@ -1,6 +1,6 @@
 """Streaming summary accumulators for the bit response (njit, no allocation).
 
-The kernel owns one float64 array ``acc`` of length :data:`N_ACC` per run, calls
+The kernel owns one float64 array ``acc`` of length :func:`acc_length` per run, calls
 :func:`acc_reset` once, :func:`acc_update` once per integration step inside the analysis
 window (``t >= t_transient``; fixed step, so every sample has equal weight), and
 :func:`acc_finalize` once at the end. The metrics, their order and their units are declared in
@@ -16,7 +16,11 @@ much larger than the fluctuation.
 """
 import math
 
+from cpd_sweep.numerics.compensated import comp_add as _add
+from cpd_sweep.numerics.compensated import comp_total as _total
 from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.slow import (N_SLOW, slow_finalize, slow_reset, slow_ring_size,
+                                     slow_update)
 
 G0 = 9.80665  # m s-2, standard gravity (exact, CGPM 1901)
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
@@ -53,30 +57,22 @@ _T_CROSS_FIRST = 30
 _T_CROSS_LAST = 31
 _T_PREV = 32      # previous sample, for interpolating the crossing time
 _W_PREV = 33
-N_ACC = 34
+_SLOW = 34        # the slow bit speed's section (``numerics.slow``), then its ring
+N_ACC = _SLOW + N_SLOW  # without the ring: see acc_length
 
 
 @njit
-def _add(acc, i, x):
-    """Neumaier compensated add of ``x`` to the sum held in ``acc[i], acc[i + 1]``."""
-    s = acc[i]
-    t = s + x
-    if abs(s) >= abs(x):
-        acc[i + 1] += (s - t) + x
-    else:
-        acc[i + 1] += (x - t) + s
-    acc[i] = t
+def acc_length(slow_m):
+    """Length of ``acc`` for a slow filter of ``slow_m`` samples
+    (``numerics.slow.slow_samples``; 0 = no filter)."""
+    return N_ACC + slow_ring_size(slow_m)
 
 
 @njit
-def _total(acc, i):
-    return acc[i] + acc[i + 1]
-
-
-@njit
-def acc_reset(acc):
-    """Initialise ``acc`` (length :data:`N_ACC`): sums and counts 0, min +inf, max -inf."""
-    for i in range(N_ACC):
+def acc_reset(acc, n_window, slow_m):
+    """Initialise ``acc`` (length :func:`acc_length` ``(slow_m)``) for ``n_window`` window
+    samples: sums and counts 0, min +inf, max -inf; the slow filter spans ``slow_m`` samples."""
+    for i in range(_SLOW):
         acc[i] = 0.0
     acc[_W_MIN] = math.inf
     acc[_V_MIN] = math.inf
@@ -84,6 +80,7 @@ def acc_reset(acc):
     acc[_V_MAX] = -math.inf
     for i in (_T_CROSS_FIRST, _T_CROSS_LAST, _T_PREV, _W_PREV):
         acc[i] = math.nan
+    slow_reset(acc, _SLOW, n_window, slow_m)
 
 
 @njit
@@ -94,7 +91,7 @@ def acc_update(acc, t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_sp
 
     Parameters
     ----------
-    acc : ndarray of float64, shape (N_ACC,)
+    acc : ndarray of float64, shape (acc_length(slow_m),)
         Accumulator, initialised by :func:`acc_reset`; updated in place.
     t : float
         Time of the sample, s.
@@ -166,6 +163,7 @@ def acc_update(acc, t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_sp
             acc[_ARMED] = 0.0
     acc[_T_PREV] = t
     acc[_W_PREV] = w
+    slow_update(acc, _SLOW, t, w)
 
 
 @njit
@@ -174,7 +172,7 @@ def acc_finalize(acc, rotary_speed_ref, bit_radius, out):
 
     Parameters
     ----------
-    acc : ndarray of float64, shape (N_ACC,)
+    acc : ndarray of float64, shape (acc_length(slow_m),)
         Accumulator after the last :func:`acc_update`.
     rotary_speed_ref : float
         Surface speed Omega0, rad s-1 (denominator of S1).
@@ -233,3 +231,4 @@ def acc_finalize(acc, rotary_speed_ref, bit_radius, out):
     out[20] = wob_std                                         # wob_rms_fluctuation
     out[21] = tob_std                                         # tob_rms_fluctuation
     out[22] = mse                                             # mse
+    slow_finalize(acc, _SLOW, rotary_speed_ref, out, 23)      # S1_slow ... growth_fit_end

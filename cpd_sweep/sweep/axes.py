@@ -28,7 +28,8 @@ AXIS_KEYS = ("values", "labels", "tie") + RANGE_KEYS
 # Names a label axis may not take: they are variables of the results file.
 RESERVED = set(SUMMARY_NAMES) | set(TRACE_NAMES) | set(FIELDS) | {
     "status", "message", "dt", "n_steps", "n_nodes", "history_out_of_range", "rop_gain",
-    "axial_level", "torsional_level", "axial_band", "torsional_band", "rotary_speed_rpm"}
+    "axial_level", "torsional_level", "axial_band", "torsional_band", "rotary_speed_rpm",
+    "regime", "backward_rotation", "bit_bounce"}
 
 
 def _values(spec, where: str, max_points: int = MAX_POINTS) -> list:

@@ -18,6 +18,7 @@ from cpd_sweep.model.dataset import provenance_attrs
 from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
 from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model.outputs import TRACE_NAMES, TRACE_VARS
+from cpd_sweep.model.regime import regime_variables
 from cpd_sweep.sweep.grid import field_of
 from cpd_sweep.sweep.journal import (
     STATUS_ATTRS,
@@ -103,6 +104,8 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         vals = graded[var.name]
         vals = vals.astype(np.int8) if vals.dtype.kind == "i" else vals.astype(object)
         data[var.name] = grid_var(vals, _attrs(var, severity_table=table.description))
+    for name, (vals, attrs) in regime_variables(by_name).items():
+        data[name] = grid_var(vals, attrs)
     for j, name in enumerate(out.traces):
         var = TRACE_VARS[TRACE_NAMES.index(name)]
         data[name] = (dims + ("time",), traces[j].reshape(shape + (n_time,)), _attrs(var))

@@ -7,6 +7,7 @@ from conftest import trace
 from cpd_sweep.model.metrics import SUMMARY_NAMES, summary_from_series
 from cpd_sweep.model.params import make_params
 from cpd_sweep.model.point import run_point
+from cpd_sweep.model.slow_metrics import slow_window
 from cpd_sweep.model.solver import Output, Solver
 
 
@@ -23,7 +24,7 @@ def test_streaming_summary_equals_numpy_on_the_stored_series(case):
         trace(r, "bit_rotary_speed"), trace(r, "bit_axial_displacement"),
         trace(r, "weight_on_bit"), trace(r, "torque_on_bit"), rotary_speed_ref=p.rotary_speed,
         bit_radius=p.bit_radius, t_transient=t_transient - dt / 2,
-        stick_threshold=p.stick_threshold)
+        stick_threshold=p.stick_threshold, slow_samples=slow_window(p, r.dt))
     for i, name in enumerate(SUMMARY_NAMES):
         if np.isnan(ref[name]):
             assert np.isnan(r.summary[i]), name

@@ -10,7 +10,7 @@ from cpd_sweep.model.metrics import (
     spectral_stick_slip_frequency,
     summary_from_series,
 )
-from cpd_sweep.numerics.accumulate import N_ACC, acc_finalize, acc_reset, acc_update
+from cpd_sweep.numerics.accumulate import acc_finalize, acc_length, acc_reset, acc_update
 
 OMEGA0 = 4.0 * math.pi   # 120 rpm, rad/s
 RADIUS = 0.108           # m
@@ -18,12 +18,13 @@ G0 = 9.80665             # m/s2, written out here so a wrong constant in the cod
 
 
 def streaming(t, a, v, w, x, wob, tob, *, rotary_speed_ref, bit_radius, t_transient,
-              stick_threshold=0.1):
+              stick_threshold=0.1, slow_samples=0.0):
     """Feed the window samples one by one through the numba accumulators, as the kernel does."""
-    acc = np.empty(N_ACC)
-    acc_reset(acc)
+    acc = np.empty(acc_length(slow_samples))
     cols = [np.asarray(c, dtype=float) for c in (t, a, v, w, x, wob, tob)]
-    for i in np.flatnonzero(cols[0] >= t_transient):
+    window = np.flatnonzero(cols[0] >= t_transient)
+    acc_reset(acc, window.size, slow_samples)
+    for i in window:
         acc_update(acc, *(float(c[i]) for c in cols), rotary_speed_ref, stick_threshold)
     out = np.empty(len(SUMMARY_NAMES))
     acc_finalize(acc, rotary_speed_ref, bit_radius, out)
@@ -197,7 +198,10 @@ def test_streaming_equals_numpy(seed, t_transient, quiet):
     assert (ref["bounce_fraction"] > 0) != quiet
     assert 0.15 < ref["stick_slip_frequency"] < 0.25
     for name in SUMMARY_NAMES:
-        np.testing.assert_allclose(got[name], ref[name], rtol=1e-12, atol=0, err_msg=name)
+        # a fitted slope near 0 (noise): 1e-12 of log(RMS) over the fitted span is the scale
+        atol = 1e-12 / (ref["growth_fit_end"] - ref["growth_fit_start"]) \
+            if name == "growth_rate" else 0.0
+        np.testing.assert_allclose(got[name], ref[name], rtol=1e-12, atol=atol, err_msg=name)
 
 
 def test_spectral_frequency_of_stick_slip_below_cutoff():
