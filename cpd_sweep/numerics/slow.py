@@ -135,6 +135,17 @@ def slow_update(acc, o, t, w):
 
 
 @njit
+def _block_log_rms(acc, b, block, floor):
+    """log of the RMS about its mean of the block at ``acc[b:]`` of ``block`` samples; NaN
+    at or below ``floor``."""
+    m1 = comp_total(acc, b + 1) / block
+    var = comp_total(acc, b + 3) / block - m1 * m1
+    if not var > floor * floor:
+        return math.nan
+    return 0.5 * math.log(var)
+
+
+@njit
 def slow_finalize(acc, o, rotary_speed_ref, out, j):
     """Write ``S1_slow``, ``growth_rate`` [1/s], ``growth_fit_start`` and ``growth_fit_end``
     [s] into ``out[j:j + 4]``. NaN: S1_slow without slow samples (window shorter than the
@@ -159,20 +170,18 @@ def slow_finalize(acc, o, rotary_speed_ref, out, j):
     z_mean = 0.0
     for k in range(GROWTH_BLOCKS):
         b = first + _PER_BLOCK * k
-        m1 = comp_total(acc, b + 1) / block
-        var = comp_total(acc, b + 3) / block - m1 * m1
-        if not var > floor * floor:
+        z = _block_log_rms(acc, b, block, floor)
+        if math.isnan(z):
             return
         t_mean += 0.5 * (acc[b + 5] + acc[b + 6])
-        z_mean += 0.5 * math.log(var)
+        z_mean += z
     t_mean /= GROWTH_BLOCKS
     z_mean /= GROWTH_BLOCKS
     num = 0.0
     den = 0.0
     for k in range(GROWTH_BLOCKS):
         b = first + _PER_BLOCK * k
-        m1 = comp_total(acc, b + 1) / block
         dt = 0.5 * (acc[b + 5] + acc[b + 6]) - t_mean
-        num += dt * (0.5 * math.log(comp_total(acc, b + 3) / block - m1 * m1) - z_mean)
+        num += dt * (_block_log_rms(acc, b, block, floor) - z_mean)
         den += dt * dt
     out[j + 1] = num / den
