@@ -41,6 +41,7 @@ PHYSICS = ("test_bit_rock.py", "test_chain.py", "test_damping.py", "test_converg
            "test_convergence_stickslip.py", "test_kernel_physics.py", "test_history.py",
            "test_kernel_metrics.py", "test_stability.py")
 METRICS = ("test_metrics.py", "test_kernel_metrics.py")
+SLOW_METRICS = ("test_slow_metrics.py", "test_regime.py", "test_growth_rate.py")
 JOURNAL = ("test_journal.py", "test_sweep_resume.py", "test_sweep_run.py")
 
 
@@ -81,6 +82,15 @@ MUTANTS = (
            PHYSICS),
     Mutant("stick threshold inclusive (|w| <= threshold)", "cpd_sweep/numerics/accumulate.py",
            "if abs(w) < stick_threshold:", "if abs(w) <= stick_threshold:", METRICS),
+    Mutant("slow filter drops the fraction of the first interval", "cpd_sweep/numerics/slow.py",
+           "+ r * ((1.0 - 0.5 * r) * x_l + 0.5 * r * x_out)) / m",
+           "+ 0.0 * r * ((1.0 - 0.5 * r) * x_l + 0.5 * r * x_out)) / m", SLOW_METRICS),
+    Mutant("growth fit: block RMS about the first sample", "cpd_sweep/numerics/slow.py",
+           "var = comp_total(acc, b + 3) / block - m1 * m1",
+           "var = comp_total(acc, b + 3) / block", SLOW_METRICS),
+    Mutant("regime from the raw S1", "cpd_sweep/model/regime.py",
+           's1_slow = np.asarray(summary["S1_slow"], dtype=np.float64)',
+           's1_slow = np.asarray(summary["S1"], dtype=np.float64)', SLOW_METRICS),
 )
 
 
