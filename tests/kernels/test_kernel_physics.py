@@ -19,14 +19,14 @@ def buoyed_weight(p):
     return (1 - p.mud_density / p.steel_density) * p.gravity * (mass + p.bit_mass)
 
 
-@pytest.mark.parametrize("start", ["steady", "rest"])
+@pytest.mark.parametrize("start", ["steady", "rest", "rolling"])
 def test_static_equilibrium_hook_load(start):
     p = make_params(dict(SOFT, initial_state=start))
     r = run_point(p, Solver(t_end=0.01), Output(stride=1))
     _, wob, _ = steady_law(p)
     assert trace(r, "weight_on_bit")[0] == pytest.approx(wob, rel=1e-12)
     # at rest the hook already moves at V0, so its damper adds -c0a V0 to the spring force
-    damper = 0.0 if start == "steady" else -p.top_axial_damping * p.feed_velocity
+    damper = 0.0 if start != "rest" else -p.top_axial_damping * p.feed_velocity
     assert trace(r, "hook_load")[0] == pytest.approx(buoyed_weight(p) - wob + damper, rel=1e-9)
     if start == "rest":  # the bit sits still on bottom: no net force on it
         m_b = p.bit_mass
