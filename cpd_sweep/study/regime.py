@@ -21,6 +21,8 @@ import tomllib
 import numpy as np
 import xarray as xr
 
+from cpd_sweep.study import ensembles
+
 STICK_THRESHOLD = 0.1  # rad s-1, the kernel's stick threshold (model/metrics.py)
 NO_STICK, STICK_SLIP = "no stick-slip", "stick-slip"
 UNKNOWN = "unknown"  # the point failed, went non-finite or is pending
@@ -28,14 +30,17 @@ STICK_CLASSES = (NO_STICK, STICK_SLIP)
 # Class names that count as "the start sticks" in :func:`fraction_sticking`; a regime summary
 # whose meanings contain "stick" counts there too.
 STICKING = (STICK_SLIP,)
+# CF flag meanings (model/regime.py) read as these class names; others: "_" -> " "
+ALIASES = {"stick_slip": STICK_SLIP, "unknown": UNKNOWN}
 
 
 def start_dim(ds: xr.Dataset) -> str | None:
-    """The dimension that runs over starts: the one ``initial_state`` is zipped along (a label
-    axis such as ``start``), or a swept ``initial_state`` itself; None if there is none."""
-    if "initial_state" in ds.coords and ds["initial_state"].ndim == 1:
-        return str(ds["initial_state"].dims[0])
-    return None
+    """The dimension that runs over starts (:func:`cpd_sweep.study.ensembles.start_dim`:
+    ``initial_state``, or the label axis it is zipped along); None if there is none."""
+    try:
+        return ensembles.start_dim(ds)
+    except ValueError:
+        return None
 
 
 def switch_on_time(ds: xr.Dataset) -> float | None:
@@ -85,8 +90,9 @@ def classify_by_stick(ds: xr.Dataset) -> xr.DataArray:
 
 def classify_by_flags(ds: xr.Dataset, var: str = "regime") -> xr.DataArray:
     """Class name per point from an integer summary with CF ``flag_values`` and
-    ``flag_meanings`` (underscores read as spaces, e.g. ``stick_slip`` -> ``stick slip``);
-    values not among the flags, and points not ok, are ``unknown``."""
+    ``flag_meanings``, as ``model.regime`` writes it (``stick_slip`` reads as ``stick-slip``,
+    other underscores as spaces: ``torsional oscillation``); values not among the flags, and
+    points not ok, are ``unknown``."""
     da = ds[var]
     try:
         values = np.atleast_1d(da.attrs["flag_values"]).tolist()
@@ -96,7 +102,7 @@ def classify_by_flags(ds: xr.Dataset, var: str = "regime") -> xr.DataArray:
     if len(values) != len(meanings):
         raise ValueError(f"classify: {var} has {len(values)} flag_values but "
                          f"{len(meanings)} flag_meanings")
-    lookup = {int(v): m.replace("_", " ") for v, m in zip(values, meanings)}
+    lookup = {int(v): ALIASES.get(m, m.replace("_", " ")) for v, m in zip(values, meanings)}
     raw = np.asarray(da.values)
     names = np.full(raw.shape, UNKNOWN, dtype=object)
     for v, m in lookup.items():

@@ -67,17 +67,18 @@ def test_majority_and_agreement():
 
 
 def test_a_regime_summary_with_cf_flags_takes_over():
+    from cpd_sweep.model.regime import regime_attrs
     ds = ensemble(SF)
-    flags = np.zeros(ds["stick_fraction"].shape, dtype=np.int8)
-    flags[0, 0, :] = 2
-    flags[1, 1, 0] = 1
-    ds["regime"] = (ds["stick_fraction"].dims, flags,
-                    {"flag_values": np.array([0, 1, 2], dtype=np.int8),
-                     "flag_meanings": "steady torsional_oscillation stick_slip"})
+    flags = np.zeros(ds["stick_fraction"].shape, dtype=np.int8)   # steady
+    flags[0, 0, :] = 2                                             # stick_slip
+    flags[1, 1, 0] = 1                                             # torsional_oscillation
+    flags[1, 0, 1] = -1                                            # unknown
+    ds["regime"] = (ds["stick_fraction"].dims, flags, regime_attrs("regime"))
     names = classify(ds)
-    assert names.values[0, 0, 0] == "stick slip" and names.values[1, 1, 0] == \
+    assert names.values[0, 0, 0] == STICK_SLIP and names.values[1, 1, 0] == \
         "torsional oscillation" and names.values[0, 1, 2] == "steady"
-    # a "stick slip" regime counts as sticking; stick_fraction is ignored now
+    assert names.values[1, 0, 1] == UNKNOWN
+    # stick-slip by the regime counts as sticking; stick_fraction is ignored now
     np.testing.assert_allclose(fraction_sticking(ds).values, [[1.0, 0.0], [0.0, 0.0]])
 
 

@@ -184,3 +184,22 @@ def test_the_plot_command_writes_the_switch_on_figures(tmp_path, capsys):
     assert capsys.readouterr().err.strip() == "-> " + ", ".join(
         str(tmp_path / "figs" / n) for n in names)
     assert all((tmp_path / "figs" / n).read_bytes()[:4] == b"\x89PNG" for n in names)
+
+
+def test_three_regimes_from_the_regime_summary_get_three_colours():
+    from cpd_sweep.model.regime import regime_attrs
+    ds = ensemble()
+    flags = np.zeros(ds["stick_fraction"].shape, dtype=np.int8)  # steady
+    flags[0] = 1                     # no impact: torsional oscillation from every start ...
+    flags[0, :, 2] = 2               # ... but stick-slip from the third
+    ds["regime"] = (ds["stick_fraction"].dims, flags, regime_attrs("regime"))
+    fig = rp.plot_regime_map(ds)
+    colour = {k: to_hex(p.get_facecolor()).upper() for k, p in cells(fig.axes[0]).items()}
+    stripes = cells(fig.axes[0], hatched=True)
+    osc = rp.REGIME_COLOURS["torsional oscillation"].upper()
+    assert colour[(0, 0)] == colour[(0, 1)] == osc
+    assert colour[(1, 0)] == rp.REGIME_COLOURS["steady"].upper()
+    assert set(stripes) == {(0, 0), (0, 1)}
+    assert to_hex(stripes[(0, 0)].get_edgecolor()).upper() == rp.REGIME_COLOURS[STICK_SLIP]
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend[:3] == ["steady", "torsional oscillation", STICK_SLIP]
