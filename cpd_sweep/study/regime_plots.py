@@ -69,6 +69,14 @@ def _other(row, best: str) -> str:
     return max(dict.fromkeys(others), key=others.count)
 
 
+def _traced(ds: xr.Dataset, t_on: float | None) -> bool:
+    """True if ``ds`` has a bit speed trace that runs past ``t_on``."""
+    if t_on is None or "bit_rotary_speed" not in ds:
+        return False
+    t = ds["time"].values
+    return bool(t[0] <= t_on < t[-1])
+
+
 def _cell_values(da: xr.DataArray) -> xr.DataArray:
     return da.transpose(FA, FT)
 
@@ -102,7 +110,7 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
         stuck = _cell_values(ds["stick_fraction"]) if "stick_fraction" in ds else None
         band = _cell_values(ds["torsional_band"]) if "torsional_band" in ds else None
         cure = (_cell_values(cure_times(ds["bit_rotary_speed"], t_on))
-                if t_on is not None and "bit_rotary_speed" in ds else None)
+                if _traced(ds, t_on) else None)
     shown = set(np.unique(names.values)) if starts is not None else set(np.unique(best.values))
     colours = _colours(sorted(shown))
     for i in range(fa.size):
@@ -277,7 +285,7 @@ def plot_any(path: str | Path, out: str | Path | None = None, window="analysis")
     if start_dim(ds) is not None:
         return written
     written.append(_save(plot_cost(ds), target.with_name(target.stem + "_cost.png")))
-    if switch_on_time(ds) is not None and "bit_rotary_speed" in ds:
+    if _traced(ds, switch_on_time(ds)):
         written.append(_save(plot_switch_on(ds),
                              target.with_name(target.stem + "_switch_on.png")))
     return written

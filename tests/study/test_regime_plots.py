@@ -203,3 +203,12 @@ def test_three_regimes_from_the_regime_summary_get_three_colours():
     assert to_hex(stripes[(0, 0)].get_edgecolor()).upper() == rp.REGIME_COLOURS[STICK_SLIP]
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert legend[:3] == ["steady", "torsional oscillation", STICK_SLIP]
+
+
+def test_a_record_that_ends_before_t_on_gives_the_map_without_cure_times(tmp_path):
+    ds = switch_on().sel(time=slice(0.0, 30.0))
+    ds.to_netcdf(tmp_path / "short.nc")
+    out = rp.plot_any(tmp_path / "short.nc")
+    assert [p.name for p in out] == ["short.png", "short_cost.png"]
+    words = texts(rp.plot_regime_map(ds).axes[0])
+    assert words[(0, 0)] == "S1 1.06\nstuck 20 %"
