@@ -71,6 +71,7 @@ def paper_run(t_end, window, **over):
     return ds
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 @pytest.mark.parametrize("start, impact, t_end, window, regime", [
     # steady + 0.5 rad/s seed with CPD (5 kN, 1 kN m, 20 Hz): the seed decays (S1_slow 0.014)
     ({"initial_bit_rotary_speed_perturbation": 0.5}, True, 30.0, 10.0, STEADY),

@@ -9,6 +9,7 @@ from test_metrics import OMEGA0, run, signals, streaming, summarize  # noqa: F40
 
 from cpd_sweep.model.metrics import summary_from_series
 from cpd_sweep.model.slow_metrics import GROWTH_BLOCKS, slow_bit_speed
+from cpd_sweep.numerics.accumulate import N_ACC, acc_length, acc_reset
 
 
 def ripple_bound(amplitude, f, dt):
@@ -119,3 +120,26 @@ def test_slow_bit_speed_is_the_period_mean_of_the_interpolant():
         assert y[k - 8] == pytest.approx(mean, abs=1e-9)
     with pytest.raises(ValueError, match="m = -1.0"):
         slow_bit_speed(w, -1.0)
+
+
+def test_accumulator_too_short_for_the_ring_is_refused():
+    assert acc_length(0.0) == N_ACC and acc_length(500.0) == N_ACC + 502
+    acc_reset(np.empty(acc_length(500.0)), 1000, 500.0)
+    with pytest.raises(ValueError, match="too short for the slow filter"):
+        acc_reset(np.empty(acc_length(499.0)), 1000, 500.0)
+
+
+def test_growth_fit_needs_the_announced_window_and_s1_slow_a_surface_speed():
+    from cpd_sweep.model.metrics import SUMMARY_NAMES
+    from cpd_sweep.numerics.accumulate import acc_finalize, acc_update
+    t, s, _ = aligned_envelope(0.07)
+    for announced, omega0 in ((t.size + 1, OMEGA0), (t.size, 0.0)):
+        acc = np.empty(acc_length(0.0))
+        acc_reset(acc, announced, 0.0)
+        for i in range(t.size):
+            acc_update(acc, t[i], 0.0, 0.002, s["w"][i], 0.0, 2e4, 1e3, omega0, 0.1)
+        out = np.empty(len(SUMMARY_NAMES))
+        acc_finalize(acc, omega0, 0.108, out)
+        r = dict(zip(SUMMARY_NAMES, out))
+        assert math.isnan(r["growth_rate"]) == (announced != t.size)   # a run cut short
+        assert math.isnan(r["S1_slow"]) == (omega0 == 0.0)
