@@ -5,7 +5,9 @@ Node ``i`` (0-based, top to bottom) carries the whole mass and rotational inerti
 the last node is the bit, with its own mass and inertia (paper Sec. 2.2: ``n`` elements plus the
 bit). Damping follows the paper's Eq. 3, ``c_i = alpha m_i + beta k_i``, applied to the relative
 velocity across element ``i`` (so, unlike textbook Rayleigh damping ``C = alpha M + beta K``, the
-rigid-body drilling motion is not damped). The top node hangs on the top-drive spring-damper,
+rigid-body drilling motion is not damped). Optional absolute (mud) drag acts on each node's
+absolute velocity: per metre of string for each section, lumped onto the node with the
+element's length like the mass, plus the bit's own (``model.options``). The top node hangs on the top-drive spring-damper,
 which is a run parameter, not part of this chain.
 """
 from __future__ import annotations
@@ -27,6 +29,8 @@ class Chain:
     axial_damping, torsional_damping : (n - 1,) N s/m, N m s/rad
     depth : (n,) m, position of each node below the top (the bit at the total length); NaN
         for a string given as ``lumped`` masses and stiffnesses, which has no lengths
+    axial_drag, torsional_drag : (n,) N s/m, N m s/rad, absolute (mud) drag of each node
+        (zeros unless the option is given)
     """
 
     mass: np.ndarray
@@ -36,6 +40,8 @@ class Chain:
     axial_damping: np.ndarray
     torsional_damping: np.ndarray
     depth: np.ndarray
+    axial_drag: np.ndarray
+    torsional_drag: np.ndarray
 
     @property
     def n_nodes(self) -> int:
@@ -47,10 +53,12 @@ def string_sections(p) -> tuple[dict, ...]:
     if p.sections is not None:
         return tuple(p.sections)
     out = [dict(length=p.pipe_length, outer_diameter=p.pipe_outer_diameter,
-                inner_diameter=p.pipe_inner_diameter)]
+                inner_diameter=p.pipe_inner_diameter, axial_drag=p.pipe_axial_drag,
+                torsional_drag=p.pipe_torsional_drag)]
     if p.collar_length > 0:
         out.append(dict(length=p.collar_length, outer_diameter=p.collar_outer_diameter,
-                        inner_diameter=p.collar_inner_diameter))
+                        inner_diameter=p.collar_inner_diameter, axial_drag=p.collar_axial_drag,
+                        torsional_drag=p.collar_torsional_drag))
     return tuple(out)
 
 
@@ -62,12 +70,13 @@ def shear_modulus(p) -> float:
 def build_chain(p) -> Chain:
     """Lumped chain from geometry (paper Eq. 3) or from ``p.lumped`` given directly.
 
-    Each section of length L is cut into ``max(1, round(L / element_length))`` equal elements.
+    Each section of length L is cut into ``max(1, round(L / element_length))`` equal elements;
+    node i's drag is its section's drag per metre times the element length.
     """
     if p.lumped is not None:
         return _chain_from_lumped(p)
     g_mod = shear_modulus(p)
-    m, j, ka, kt, le = [], [], [], [], []
+    m, j, ka, kt, le, da, dt = [], [], [], [], [], [], []
     for s in string_sections(p):
         n_el = max(1, int(round(s["length"] / p.element_length)))
         length = s["length"] / n_el
@@ -78,13 +87,17 @@ def build_chain(p) -> Chain:
         ka += [p.youngs_modulus * area / length] * n_el
         kt += [g_mod * polar / length] * n_el
         le += [length] * n_el
+        da += [s.get("axial_drag", 0.0) * length] * n_el
+        dt += [s.get("torsional_drag", 0.0) * length] * n_el
     mass = np.array(m + [p.bit_mass])
     inertia = np.array(j + [p.bit_inertia])
     ka, kt = np.array(ka), np.array(kt)
     return Chain(mass, inertia, ka, kt,
                  axial_damping=p.rayleigh_alpha * mass[:-1] + p.rayleigh_beta * ka,
                  torsional_damping=p.rayleigh_alpha * inertia[:-1] + p.rayleigh_beta * kt,
-                 depth=np.concatenate([[0.0], np.cumsum(le)]))
+                 depth=np.concatenate([[0.0], np.cumsum(le)]),
+                 axial_drag=np.array(da + [p.bit_axial_drag]),
+                 torsional_drag=np.array(dt + [p.bit_torsional_drag]))
 
 
 def _chain_from_lumped(p) -> Chain:
@@ -97,7 +110,14 @@ def _chain_from_lumped(p) -> Chain:
     ct = lp.get("element_torsional_damping")
     ca = p.rayleigh_alpha * mass[:-1] + p.rayleigh_beta * ka if ca is None else np.array(ca)
     ct = p.rayleigh_alpha * inertia[:-1] + p.rayleigh_beta * kt if ct is None else np.array(ct)
-    return Chain(mass, inertia, ka, kt, ca, ct, depth=np.full(mass.size, np.nan))
+    # the bit's own drag adds to the last node's
+    bit = np.zeros(mass.size)
+    bit[-1] = 1.0
+    da = np.array(lp.get("node_axial_drag", np.zeros(mass.size)), dtype=float)
+    dt = np.array(lp.get("node_torsional_drag", np.zeros(mass.size)), dtype=float)
+    return Chain(mass, inertia, ka, kt, ca, ct, depth=np.full(mass.size, np.nan),
+                 axial_drag=da + p.bit_axial_drag * bit,
+                 torsional_drag=dt + p.bit_torsional_drag * bit)
 
 
 def buoyancy_factor(p) -> float:

@@ -23,10 +23,11 @@ def steady_loads(p) -> tuple[float, float, float]:
     return d0, w, t
 
 
-def static_axial(p, chain: Chain, wob: float) -> np.ndarray:
+def static_axial(p, chain: Chain, wob: float, speed: float = 0.0) -> np.ndarray:
     """Axial displacements [m] of the string hanging on the top spring in static equilibrium
-    with the buoyed weight and a force ``wob`` pushing the bit up (hook at 0)."""
-    weight = buoyancy_factor(p) * p.gravity * chain.mass
+    with the buoyed weight and a force ``wob`` pushing the bit up (hook at 0), every node
+    moving down at ``speed`` [m/s] against its absolute drag."""
+    weight = buoyancy_factor(p) * p.gravity * chain.mass - speed * chain.axial_drag
     # tension below node i carries the weight of every node under it, minus the WOB
     tension = np.cumsum(weight[::-1])[::-1] - wob
     u = np.empty(chain.n_nodes)
@@ -35,11 +36,13 @@ def static_axial(p, chain: Chain, wob: float) -> np.ndarray:
     return u
 
 
-def static_twist(p, chain: Chain, tob: float) -> np.ndarray:
-    """Angles [rad] of the string carrying torque ``tob`` from the table (at angle 0)."""
+def static_twist(p, chain: Chain, tob: float, speed: float = 0.0) -> np.ndarray:
+    """Angles [rad] of the string carrying torque ``tob`` from the table (at angle 0), every
+    node turning at ``speed`` [rad/s] against its absolute drag (carried by the springs above)."""
+    below = speed * np.cumsum(chain.torsional_drag[::-1])[::-1]  # drag torque of node i and down
     theta = np.empty(chain.n_nodes)
-    theta[0] = -tob / p.top_torsional_stiffness
-    theta[1:] = theta[0] - np.cumsum(tob / chain.torsional_stiffness)
+    theta[0] = -(tob + below[0]) / p.top_torsional_stiffness
+    theta[1:] = theta[0] - np.cumsum((tob + below[1:]) / chain.torsional_stiffness)
     return theta
 
 
@@ -48,7 +51,7 @@ def initial_state(p, chain: Chain):
     dt_dphi))`` for ``p.initial_state``:
 
     - ``steady``: WOB and TOB from the law at the steady depth of cut, the chain in static
-      equilibrium under them, all nodes moving at V0 and Omega0, and a history of steady
+      equilibrium under them and the absolute drag at V0 and Omega0, all nodes moving at V0 and Omega0, and a history of steady
       drilling before t = 0 (so the steady state is an exact fixed point);
     - ``rest``: not turning and untwisted, axial static equilibrium on bottom with the steady
       WOB (the bit indented by the steady depth of cut into a flat hole bottom); the top drive
@@ -58,11 +61,12 @@ def initial_state(p, chain: Chain):
     n = chain.n_nodes
     d0, wob, tob = steady_loads(p)
     y = np.zeros(4 * n)
-    y[:n] = static_axial(p, chain, wob)
+    steady = p.initial_state == "steady"  # moving: the absolute drag joins the balance
+    y[:n] = static_axial(p, chain, wob, p.feed_velocity if steady else 0.0)
     u_b = y[n - 1]
-    if p.initial_state == "steady":
+    if steady:
         y[n:2 * n] = p.feed_velocity
-        y[2 * n:3 * n] = static_twist(p, chain, tob)
+        y[2 * n:3 * n] = static_twist(p, chain, tob, p.rotary_speed)
         y[3 * n:] = p.rotary_speed
         th_b = y[3 * n - 1]
         hist = (th_b, u_b, p.feed_velocity / p.rotary_speed, 0.0, 1.0 / p.rotary_speed)

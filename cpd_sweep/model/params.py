@@ -14,6 +14,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from cpd_sweep.model.options import (LUMPED_DRAG_KEYS, SECTION_DRAG_KEYS, SHORTCUT_DRAG_FIELDS,
+                                     option_fields)
+
 RPM = 2.0 * math.pi / 60.0  # rad/s per rev/min
 
 
@@ -150,16 +153,17 @@ SCHEMA: tuple[Field, ...] = (
       "perturbation added to the initial bit rotary speed", -100.0, 100.0),
     F("stick_threshold", "rad s-1", 0.1, "bit rotary speed below which the bit counts as stuck",
       0.0, 100.0),
-)
+) + option_fields(F)  # the reference models' options (model/options.py)
 FIELDS: dict[str, Field] = {f.name: f for f in SCHEMA}
 
 # The lumped chain may be given directly instead of from geometry (1- or 2-DOF literature models).
 LUMPED_KEYS = ("node_mass", "node_inertia", "element_axial_stiffness",
                "element_torsional_stiffness", "element_axial_damping",
-               "element_torsional_damping")
-SECTION_KEYS = ("length", "outer_diameter", "inner_diameter")
+               "element_torsional_damping") + LUMPED_DRAG_KEYS
+SECTION_KEYS = ("length", "outer_diameter", "inner_diameter")  # required; the drag optional
 GEOMETRY_SHORTCUTS = ("pipe_length", "pipe_outer_diameter", "pipe_inner_diameter",
-                      "collar_length", "collar_outer_diameter", "collar_inner_diameter")
+                      "collar_length", "collar_outer_diameter", "collar_inner_diameter"
+                      ) + SHORTCUT_DRAG_FIELDS
 
 
 def _params_fields():
@@ -233,7 +237,7 @@ def _check_sections(sections, prefix):
                          "{length, outer_diameter, inner_diameter}, top to bottom")
     for i, s in enumerate(sections):
         where = f"{prefix}sections[{i}]"
-        check_keys(s, SECTION_KEYS, f"{where}.")
+        check_keys(s, SECTION_KEYS + SECTION_DRAG_KEYS, f"{where}.")
         for key in SECTION_KEYS:
             if key not in s:
                 raise ValueError(f"{where}.{key}: missing")
@@ -246,6 +250,9 @@ def _check_sections(sections, prefix):
             raise ValueError(f"{where}.inner_diameter = {idia!r}: must be smaller than "
                              f"outer_diameter = {od!r} m")
         out.append({"length": length, "outer_diameter": od, "inner_diameter": idia})
+        for key in SECTION_DRAG_KEYS:
+            if key in s:
+                out[-1][key] = check_value(f"{where}.{key}", FIELDS[f"pipe_{key}"], s[key])
     return tuple(out)
 
 

@@ -13,6 +13,7 @@ from cpd_sweep import kernels
 from cpd_sweep.model.chain import Chain, build_chain, buoyancy_factor
 from cpd_sweep.model.initial import initial_state
 from cpd_sweep.model.metrics import SUMMARY_NAMES
+from cpd_sweep.model.options import has_drag
 from cpd_sweep.model.solver import Output, Solver, Status, check_output, check_solver, check_steps
 from cpd_sweep.model.stability import stability_limit
 from cpd_sweep.model.state import (
@@ -25,6 +26,7 @@ from cpd_sweep.model.state import (
 from cpd_sweep.numerics.accumulate import N_ACC
 from cpd_sweep.numerics.history import M_OUT_OF_RANGE, history_init, ring_size
 from cpd_sweep.physics.layout import (
+    CONTACT_CODES,
     LAW_CODES,
     MOTION_CODES,
     N_CHAIN_ROWS,
@@ -32,12 +34,15 @@ from cpd_sweep.physics.layout import (
     N_TRACES,
     ROW_C_AXIAL,
     ROW_C_TORSION,
+    ROW_DRAG_AXIAL,
+    ROW_DRAG_TORSION,
     ROW_INV_INERTIA,
     ROW_INV_MASS,
     ROW_K_AXIAL,
     ROW_K_TORSION,
     ROW_WEIGHT,
     RUN_DTYPE,
+    STATIC_FRICTION_CODES,
     WAVEFORM_CODES,
 )
 
@@ -67,6 +72,8 @@ def chain_table(p, chain: Chain) -> np.ndarray:
     tab[ROW_C_AXIAL, :n - 1] = chain.axial_damping
     tab[ROW_C_TORSION, :n - 1] = chain.torsional_damping
     tab[ROW_WEIGHT] = buoyancy_factor(p) * p.gravity * chain.mass
+    tab[ROW_DRAG_AXIAL] = chain.axial_drag
+    tab[ROW_DRAG_TORSION] = chain.torsional_drag
     return tab
 
 
@@ -114,7 +121,10 @@ def run_record(p, dt: float, solver: Solver, output: Output, t0: float = 0.0,
         n_steps=steps_between(t0, step0, dt, solver.t_end), stride=output.stride,
         n_transient=steps_between(t0, step0, dt, solver.t_transient),
         stick_threshold=p.stick_threshold,
-        passes=p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1)
+        passes=p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1,
+        drag=int(has_drag(p)), contact=CONTACT_CODES[p.contact_switch],
+        stick=STATIC_FRICTION_CODES[p.static_friction], stick_speed=p.static_friction_speed,
+        static_ratio=p.static_friction_ratio)
     for key, val in values.items():
         rec[key] = val
     return rec

@@ -2,7 +2,7 @@
 given ``dt``.
 
 The linear part of each simulated channel is ``M x'' + C x' + K x = ...`` with the chain's
-element springs and dampers, the top-drive spring-damper at node 0 and, axially, the cutting
+element springs and dampers, the nodes' absolute drag (an option), the top-drive spring-damper at node 0 and, axially, the cutting
 stiffness ``eps a zeta N`` of the bit-rock law at the bit (``dW/du_b`` while cutting). Classical
 RK4 is stable for ``h lambda`` inside the region ``|1 + z + z^2/2 + z^3/6 + z^4/24| <= 1``; the
 limit is the smallest, over the eigenvalues of the first-order system, of the distance from
@@ -30,11 +30,14 @@ def _tridiagonal(values_top, element_values, n):
     return mat
 
 
-def channel_eigenvalues(inertia, stiffness, damping, top_k, top_c, bit_k=0.0):
-    """Eigenvalues [1/s] of one linear channel in first-order form."""
+def channel_eigenvalues(inertia, stiffness, damping, top_k, top_c, bit_k=0.0, drag=None):
+    """Eigenvalues [1/s] of one linear channel in first-order form; ``drag`` (n,) is the
+    nodes' absolute damping (on the diagonal of C)."""
     n = inertia.size
     k_mat = _tridiagonal(top_k, stiffness, n)
     c_mat = _tridiagonal(top_c, damping, n)
+    if drag is not None:
+        c_mat += np.diag(drag)
     k_mat[-1, -1] += bit_k
     a = np.zeros((2 * n, 2 * n))
     a[:n, n:] = np.eye(n)
@@ -94,8 +97,9 @@ def rk4_step_limit(eigenvalues: np.ndarray) -> float:
     return float(np.min(boundary_radius(lam / np.abs(lam)) / np.abs(lam)))
 
 
-def _channel_limit(inertia, stiffness, damping, top_k, top_c, bit_k=0.0) -> float:
-    return rk4_step_limit(channel_eigenvalues(inertia, stiffness, damping, top_k, top_c, bit_k))
+def _channel_limit(inertia, stiffness, damping, top_k, top_c, bit_k=0.0, drag=None) -> float:
+    return rk4_step_limit(channel_eigenvalues(inertia, stiffness, damping, top_k, top_c, bit_k,
+                                              drag))
 
 
 _CACHE: dict[bytes, float] = {}
@@ -138,9 +142,9 @@ def stability_limit(p, chain) -> float:
                  * p.blade_count) if p.bit_rock_law == "detournay" else 0.0
         limits.append(_cached_channel_limit(
             chain.mass, chain.axial_stiffness, chain.axial_damping, p.top_axial_stiffness,
-            p.top_axial_damping, k_cut))
+            p.top_axial_damping, k_cut, chain.axial_drag))
     if p.torsional_motion == "simulated":
         limits.append(_cached_channel_limit(
             chain.inertia, chain.torsional_stiffness, chain.torsional_damping,
-            p.top_torsional_stiffness, p.top_torsional_damping))
+            p.top_torsional_stiffness, p.top_torsional_damping, 0.0, chain.torsional_drag))
     return min(limits)

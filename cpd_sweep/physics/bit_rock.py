@@ -4,7 +4,10 @@ Cutting:  W_c = eps a zeta R(N d) H(omega_b),      T_c = 1/2 eps a^2 R(N d) H(om
 Friction: W_f = sigma a l H(N d) H(v_b),           T_f = 1/2 mu gamma a^2 sigma l H(N d) sgn(omega_b) H(v_b)
 
 with R(x) = max(x, 0), H(x) = 1 for x >= 0 else 0, and sgn(0) = 0 (so there is no static friction:
-a stuck bit oscillates about zero speed, as the paper describes). ``d`` is the depth of cut per
+a stuck bit oscillates about zero speed, as the paper describes). Options of the reference
+models (docs/model.md): ``moving_down = 1`` drops the H(N d) of both friction terms (the wear
+flats load whenever the bit moves down, whatever the depth of cut), and :func:`karnopp_torque`
+gives the torque of a Karnopp stick law on a slow bit. ``d`` is the depth of cut per
 blade [m], ``v_b`` the bit axial velocity [m/s] (positive downward), ``omega_b`` the bit rotary
 speed [rad/s]. Forces in N (W, positive = rock pushes the bit up), torques in N m (T, positive =
 resists forward rotation).
@@ -38,11 +41,41 @@ def sign(x):
 
 
 @njit
-def bit_rock_force(d, v_b, omega_b, eps, sigma, a, n_blades, zeta, wear, mu, gamma):
-    """Weight and torque on bit ``(W [N], T [N m])`` from the non-smooth law (Eq. 11)."""
+def contact_factor(nd, v_b, moving_down):
+    """The wear flats' switch: H(N d) H(v_b) (the paper), or H(v_b) if ``moving_down`` is 1."""
+    if moving_down == 1:
+        return heaviside(v_b)
+    return heaviside(nd) * heaviside(v_b)
+
+
+@njit
+def bit_rock_force(d, v_b, omega_b, eps, sigma, a, n_blades, zeta, wear, mu, gamma,
+                   moving_down=0):
+    """Weight and torque on bit ``(W [N], T [N m])`` from the non-smooth law (Eq. 11);
+    ``moving_down``: the contact switch (0 the paper's, 1 the reference code's)."""
     nd = n_blades * d
     cutting = ramp(nd) * heaviside(omega_b)
-    contact = heaviside(nd) * heaviside(v_b)
+    contact = contact_factor(nd, v_b, moving_down)
     w = eps * a * zeta * cutting + sigma * a * wear * contact
     t = 0.5 * eps * a * a * cutting + 0.5 * mu * gamma * a * a * sigma * wear * contact * sign(omega_b)
     return w, t
+
+
+
+@njit
+def karnopp_torque(t_app, hold, d, v_b, eps, sigma, a, n_blades, wear, mu, gamma, moving_down,
+                   ratio):
+    """Torque on bit [N m] of a Karnopp stick law, for a bit slower than its band: ``hold``
+    (the torque that holds the bit) while the torque ``t_app`` applied to it by the string
+    stays inside ``[-T_s, T_c + T_s]``, else the dynamic law in the direction of ``t_app``
+    (``T_c + T_f`` forward, ``-T_f`` backward). ``T_c = 1/2 eps a^2 R(N d)`` is the cutting
+    torque (it resists forward rotation only), ``T_f`` the wear flats' dynamic friction torque
+    under the contact switch, ``T_s = ratio T_f`` the static one."""
+    nd = n_blades * d
+    t_f = 0.5 * mu * gamma * a * a * sigma * wear * contact_factor(nd, v_b, moving_down)
+    t_c = 0.5 * eps * a * a * ramp(nd)
+    if t_app > t_c + ratio * t_f:
+        return t_c + t_f
+    if t_app < -ratio * t_f:
+        return -t_f
+    return hold

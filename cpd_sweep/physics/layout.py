@@ -18,11 +18,15 @@ import numpy as np
 
 ROW_INV_MASS, ROW_INV_INERTIA, ROW_K_AXIAL, ROW_K_TORSION, ROW_C_AXIAL, ROW_C_TORSION, \
     ROW_WEIGHT, ROW_ZERO = range(8)  # ROW_WEIGHT: buoyed weight f_B m g [N]; ROW_ZERO: zeros
-N_CHAIN_ROWS = 8
+# node rows: absolute (mud) drag per node, N s/m and N m s/rad (read only if p.drag == 1)
+ROW_DRAG_AXIAL, ROW_DRAG_TORSION = 8, 9
+N_CHAIN_ROWS = 10
 
 WAVEFORM_CODES = {"sine": 0, "rectified_sine": 1, "half_sine": 2}
 LAW_CODES = {"none": 0, "detournay": 1}
 MOTION_CODES = {"simulated": 0, "imposed": 1}
+CONTACT_CODES = {"paper": 0, "moving_down": 1}
+STATIC_FRICTION_CODES = {"none": 0, "karnopp": 1}
 
 RUN_DTYPE = np.dtype([
     ("V0", "f8"), ("Omega0", "f8"),                     # top-drive feed m/s, speed rad/s
@@ -37,6 +41,12 @@ RUN_DTYPE = np.dtype([
     ("dt", "f8"), ("n_steps", "i8"), ("stride", "i8"), ("n_transient", "i8"),
     ("stick_threshold", "f8"),
     ("passes", "i8"),  # blade paths searched for the surface: 1 (paper) or deepest_cut_passes
+    # options of the reference models (docs/model.md), all 0 = the paper's model
+    ("drag", "i8"),  # 1: the chain's absolute-drag rows are applied
+    ("contact", "i8"),  # CONTACT_CODES
+    ("stick", "i8"),  # STATIC_FRICTION_CODES
+    ("stick_speed", "f8"),  # Karnopp band [rad/s]
+    ("static_ratio", "f8"),  # static / dynamic wear-flat friction torque [-]
 ])
 
 # diagnostics written by every right-hand-side call (index into ``diag``)

@@ -13,6 +13,12 @@ envelope ``e(t)`` (``physics.impact``). Our copy of the paper has two typos that
 here: its damping matrix C_a reads "c_1a + k_2a" (it is c_1a + c_2a), and its torque vector T_e
 uses c_a0 (it is c_0t).
 
+Absolute (mud) drag, an option (``p.drag``): ``- c_i v_i`` on every node i (torsion: ``- c_i
+omega_i``), beside the element dampers above.
+
+Static friction, an option (``p.stick``): a Karnopp switch at the bit, see the torsional
+branch of :func:`rhs` and ``bit_rock.karnopp_torque``.
+
 Depth of cut (Eq. 13-14): ``d = u_b(t) - u_b(t - tau)`` with ``theta_b(t) - theta_b(t - tau) =
 2 pi / N``, read from the angle-indexed history (``numerics.history``) at every call, RK4 stages
 included. ``tau`` itself is ``t - T(theta_b - 2 pi / N)``. With ``delay_rule = "deepest_cut"`` the
@@ -22,10 +28,11 @@ import math
 
 from cpd_sweep.numerics.history import history_lookup_deepest
 from cpd_sweep.numerics.jit import njit, njit_inline
-from cpd_sweep.physics.bit_rock import bit_rock_force
+from cpd_sweep.physics.bit_rock import bit_rock_force, karnopp_torque
 from cpd_sweep.physics.impact import impact_envelope, impact_load
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
-                                      ROW_C_AXIAL, ROW_C_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
+                                      ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
+                                      ROW_DRAG_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
                                       ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, ROW_ZERO)
 
 
@@ -47,6 +54,28 @@ def chain_acceleration(x, xd, inv_m, k, c, load, top_load, bit_load, f, out):
 
 
 @njit_inline
+def add_drag(xd, inv_m, drag, out):
+    """Add the absolute (mud) drag ``-drag_i xd_i`` of every node to the accelerations ``out``
+    (``drag`` in N s/m or N m s/rad per node)."""
+    for i in range(xd.size):
+        out[i] -= drag[i] * xd[i] * inv_m[i]
+
+
+@njit_inline
+def bit_applied_torque(th, om, k, c, drag, drag_on, top_load, ft):
+    """Torque [N m] on the bit node from everything but the rock: the element above it (or,
+    for a one-node chain, the top drive ``top_load``), the impact ``ft`` and its drag."""
+    b = th.size - 1
+    if b == 0:
+        t_app = top_load + ft
+    else:
+        t_app = ft - (k[b - 1] * (th[b] - th[b - 1]) + c[b - 1] * (om[b] - om[b - 1]))
+    if drag_on == 1:
+        t_app -= drag[b] * om[b]
+    return t_app
+
+
+@njit_inline
 def state_views(y, n):
     """The four blocks ``(u, v, theta, omega)`` of a state (or derivative) vector as views.
 
@@ -59,7 +88,8 @@ def state_views(y, n):
 def chain_rows(chain):
     """The rows of the chain table as a tuple of views (see ``layout.ROW_*``)."""
     return (chain[ROW_INV_MASS], chain[ROW_INV_INERTIA], chain[ROW_K_AXIAL], chain[ROW_K_TORSION],
-            chain[ROW_C_AXIAL], chain[ROW_C_TORSION], chain[ROW_WEIGHT], chain[ROW_ZERO])
+            chain[ROW_C_AXIAL], chain[ROW_C_TORSION], chain[ROW_WEIGHT], chain[ROW_ZERO],
+            chain[ROW_DRAG_AXIAL], chain[ROW_DRAG_TORSION])
 
 
 @njit_inline
@@ -78,7 +108,7 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
     wob, tob = 0.0, 0.0
     if p.law == 1:
         wob, tob = bit_rock_force(doc, v[b], om[b], p.eps, p.sigma, p.a, p.N, p.zeta, p.wear,
-                                  p.mu, p.gamma)
+                                  p.mu, p.gamma, p.contact)
     hook = p.k0a * (u[0] - p.V0 * t) + p.c0a * (v[0] - p.V0)
     surface_torque = p.k0t * (p.Omega0 * t - th[0]) + p.c0t * (p.Omega0 - om[0])
     diag[D_WOB] = wob
@@ -99,10 +129,24 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
         fa = impact_load(p.Fa, p.waveform, p.omega_impact, p.phase_a, env, t)
         chain_acceleration(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
                            rows[ROW_WEIGHT], -hook, fa - wob, f, dv)
+        if p.drag == 1:
+            add_drag(v, rows[ROW_INV_MASS], rows[ROW_DRAG_AXIAL], dv)
     if p.torsional_imposed == 1:
         for i in range(n):
             dom[i] = 0.0
     else:
         ft = impact_load(p.Ft, p.waveform, p.omega_impact, p.phase_t, env, t)
+        if p.stick == 1 and p.law == 1 and abs(om[b]) < p.stick_speed:
+            # Karnopp: a slow bit is held while the torque on it stays inside the breakaway
+            # range; held, the rock returns that torque plus j omega_b / dt, which brings the
+            # speed to zero within a few steps instead of letting it chatter about zero
+            t_app = bit_applied_torque(th, om, rows[ROW_K_TORSION], rows[ROW_C_TORSION],
+                                       rows[ROW_DRAG_TORSION], p.drag, surface_torque, ft)
+            hold = t_app + om[b] / (rows[ROW_INV_INERTIA][b] * p.dt)
+            tob = karnopp_torque(t_app, hold, doc, v[b], p.eps, p.sigma, p.a, p.N, p.wear,
+                                 p.mu, p.gamma, p.contact, p.static_ratio)
+            diag[D_TOB] = tob
         chain_acceleration(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION],
                            rows[ROW_C_TORSION], rows[ROW_ZERO], surface_torque, ft - tob, f, dom)
+        if p.drag == 1:
+            add_drag(om, rows[ROW_INV_INERTIA], rows[ROW_DRAG_TORSION], dom)

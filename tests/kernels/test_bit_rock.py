@@ -49,3 +49,33 @@ def test_zero_speed_has_no_friction_torque():
 def test_zero_depth_keeps_contact():
     # H(0) = 1: touching the bottom with zero depth of cut still loads the wear flats
     assert law(0.0, 0.0, 1.0) == pytest.approx((WF, TF), rel=1e-14)
+
+
+def reference_law(d, v, w):
+    """contact_switch = "moving_down" (the reference code's convention), by hand: the wear
+    flats load whenever the bit moves down, H(v_b), whatever the depth of cut; cutting as in
+    the paper."""
+    cut = max(N * d, 0.0) * (1.0 if w >= 0 else 0.0)
+    contact = 1.0 if v >= 0 else 0.0
+    sgn = (w > 0) - (w < 0)
+    return WC * cut + WF * contact, TC * cut + TF * contact * sgn
+
+
+@pytest.mark.parametrize("d, v, w", [(2e-4, 1e-3, 10.0), (-1e-6, 1e-3, 10.0),
+                                     (-1e-6, -1e-3, -10.0), (-3e-3, 0.0, -0.5),
+                                     (2e-4, -1e-3, 10.0), (2e-4, 1e-3, 0.0), (0.0, 0.0, 1.0)])
+def test_moving_down_contact_switch(d, v, w):
+    got = bit_rock_force(d, v, w, EPS, SIGMA, A, N, ZETA, L, MU, GAMMA, 1)
+    assert got == pytest.approx(reference_law(d, v, w), rel=1e-14, abs=0.0)
+    if d >= 0:  # on bottom both switches agree
+        assert got == pytest.approx(law(d, v, w), rel=1e-14, abs=0.0)
+
+
+def test_moving_down_loads_the_wear_flats_off_bottom():
+    # the one difference from the paper: a bit above the previous blade's path (d < 0) that
+    # moves down carries the full wear-flat force and friction torque
+    assert law(-1e-6, 1e-3, 10.0) == (0.0, 0.0)
+    assert bit_rock_force(-1e-6, 1e-3, 10.0, EPS, SIGMA, A, N, ZETA, L, MU, GAMMA, 1) == \
+        pytest.approx((WF, TF), rel=1e-14)
+    assert bit_rock_force(-1e-6, -1e-9, 10.0, EPS, SIGMA, A, N, ZETA, L, MU, GAMMA, 1) == \
+        (0.0, 0.0)
