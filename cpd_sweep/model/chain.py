@@ -7,8 +7,8 @@ bit). Damping follows the paper's Eq. 3, ``c_i = alpha m_i + beta k_i``, applied
 velocity across element ``i`` (so, unlike textbook Rayleigh damping ``C = alpha M + beta K``, the
 rigid-body drilling motion is not damped). Optional absolute (mud) drag acts on each node's
 absolute velocity: per metre of string for each section, lumped onto the node with the
-element's length like the mass, plus the bit's own (``model.options``). The top node hangs on the top-drive spring-damper,
-which is a run parameter, not part of this chain.
+element's length like the mass, plus the bit's own (``model.options``). The top node hangs
+on the top-drive spring-damper, which is a run parameter, not part of this chain.
 """
 from __future__ import annotations
 

@@ -51,8 +51,9 @@ def initial_state(p, chain: Chain):
     dt_dphi))`` for ``p.initial_state``:
 
     - ``steady``: WOB and TOB from the law at the steady depth of cut, the chain in static
-      equilibrium under them and the absolute drag at V0 and Omega0, all nodes moving at V0 and Omega0, and a history of steady
-      drilling before t = 0 (so the steady state is an exact fixed point);
+      equilibrium under them and the absolute drag at V0 and Omega0, all nodes moving at V0
+      and Omega0, and a history of steady drilling before t = 0 (so the steady state is an
+      exact fixed point);
     - ``rest``: not turning and untwisted, axial static equilibrium on bottom with the steady
       WOB (the bit indented by the steady depth of cut into a flat hole bottom); the top drive
       moves at V0 and Omega0 from t = 0. An imposed channel moves at its imposed speed.

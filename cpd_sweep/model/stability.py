@@ -2,8 +2,9 @@
 given ``dt``.
 
 The linear part of each simulated channel is ``M x'' + C x' + K x = ...`` with the chain's
-element springs and dampers, the nodes' absolute drag (an option), the top-drive spring-damper at node 0 and, axially, the cutting
-stiffness ``eps a zeta N`` of the bit-rock law at the bit (``dW/du_b`` while cutting). Classical
+element springs and dampers, the nodes' absolute drag (an option), the top-drive
+spring-damper at node 0 and, axially, the cutting stiffness ``eps a zeta N`` of the bit-rock
+law at the bit (``dW/du_b`` while cutting). Classical
 RK4 is stable for ``h lambda`` inside the region ``|1 + z + z^2/2 + z^3/6 + z^4/24| <= 1``; the
 limit is the smallest, over the eigenvalues of the first-order system, of the distance from
 the origin to that boundary along the eigenvalue's ray, divided by ``|lambda|``. Eigenvalues

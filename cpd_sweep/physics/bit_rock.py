@@ -6,7 +6,7 @@ Friction: W_f = sigma a l H(N d) H(v_b),           T_f = 1/2 mu gamma a^2 sigma 
 with R(x) = max(x, 0), H(x) = 1 for x >= 0 else 0, and sgn(0) = 0 (so there is no static friction:
 a stuck bit oscillates about zero speed, as the paper describes). Options of the reference
 models (docs/model.md): ``moving_down = 1`` drops the H(N d) of both friction terms (the wear
-flats load whenever the bit moves down, whatever the depth of cut), and :func:`karnopp_torque`
+flats load whenever the bit moves down, whatever the depth of cut), and :func:`karnopp_direction`
 gives the torque of a Karnopp stick law on a slow bit. ``d`` is the depth of cut per
 blade [m], ``v_b`` the bit axial velocity [m/s] (positive downward), ``omega_b`` the bit rotary
 speed [rad/s]. Forces in N (W, positive = rock pushes the bit up), torques in N m (T, positive =
@@ -62,20 +62,21 @@ def bit_rock_force(d, v_b, omega_b, eps, sigma, a, n_blades, zeta, wear, mu, gam
 
 
 
+
 @njit
-def karnopp_torque(t_app, hold, d, v_b, eps, sigma, a, n_blades, wear, mu, gamma, moving_down,
-                   ratio):
-    """Torque on bit [N m] of a Karnopp stick law, for a bit slower than its band: ``hold``
-    (the torque that holds the bit) while the torque ``t_app`` applied to it by the string
-    stays inside ``[-T_s, T_c + T_s]``, else the dynamic law in the direction of ``t_app``
-    (``T_c + T_f`` forward, ``-T_f`` backward). ``T_c = 1/2 eps a^2 R(N d)`` is the cutting
-    torque (it resists forward rotation only), ``T_f`` the wear flats' dynamic friction torque
-    under the contact switch, ``T_s = ratio T_f`` the static one."""
+def karnopp_direction(t_app, d, v_b, eps, sigma, a, n_blades, wear, mu, gamma, moving_down,
+                      ratio):
+    """Karnopp stick law for a bit slower than its band: 0.0 if the bit is held (the torque
+    ``t_app`` [N m] the string applies to it stays inside ``[-T_s, T_c + T_s]``), else the
+    direction it breaks away in, 1.0 forward or -1.0 backward. ``T_c = 1/2 eps a^2 R(N d)`` is
+    the cutting torque (it resists forward rotation only), ``T_s = ratio T_f`` the static
+    friction torque, ``T_f`` the wear flats' dynamic one under the contact switch. The law
+    evaluated at this direction as the bit speed gives the loads on a bit breaking away (and
+    the WOB of a held bit: at zero speed the cutting is on, H(0) = 1)."""
     nd = n_blades * d
     t_f = 0.5 * mu * gamma * a * a * sigma * wear * contact_factor(nd, v_b, moving_down)
-    t_c = 0.5 * eps * a * a * ramp(nd)
-    if t_app > t_c + ratio * t_f:
-        return t_c + t_f
+    if t_app > 0.5 * eps * a * a * ramp(nd) + ratio * t_f:
+        return 1.0
     if t_app < -ratio * t_f:
-        return -t_f
-    return hold
+        return -1.0
+    return 0.0

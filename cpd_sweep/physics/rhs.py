@@ -17,7 +17,7 @@ Absolute (mud) drag, an option (``p.drag``): ``- c_i v_i`` on every node i (tors
 omega_i``), beside the element dampers above.
 
 Static friction, an option (``p.stick``): a Karnopp switch at the bit, see the torsional
-branch of :func:`rhs` and ``bit_rock.karnopp_torque``.
+branch of :func:`rhs` and ``bit_rock.karnopp_direction``.
 
 Depth of cut (Eq. 13-14): ``d = u_b(t) - u_b(t - tau)`` with ``theta_b(t) - theta_b(t - tau) =
 2 pi / N``, read from the angle-indexed history (``numerics.history``) at every call, RK4 stages
@@ -28,7 +28,7 @@ import math
 
 from cpd_sweep.numerics.history import history_lookup_deepest
 from cpd_sweep.numerics.jit import njit, njit_inline
-from cpd_sweep.physics.bit_rock import bit_rock_force, karnopp_torque
+from cpd_sweep.physics.bit_rock import bit_rock_force, karnopp_direction
 from cpd_sweep.physics.impact import impact_envelope, impact_load
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
@@ -105,12 +105,29 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
     # the deepest of the last `passes` blade paths (the hole bottom after a bounce)
     u_prev, t_prev = history_lookup_deepest(hist, meta, th[b], 2.0 * math.pi / p.N, p.passes)
     doc = u[b] - u_prev
-    wob, tob = 0.0, 0.0
-    if p.law == 1:
-        wob, tob = bit_rock_force(doc, v[b], om[b], p.eps, p.sigma, p.a, p.N, p.zeta, p.wear,
-                                  p.mu, p.gamma, p.contact)
     hook = p.k0a * (u[0] - p.V0 * t) + p.c0a * (v[0] - p.V0)
     surface_torque = p.k0t * (p.Omega0 * t - th[0]) + p.c0t * (p.Omega0 - om[0])
+    env = impact_envelope(t, p.impact_start, p.impact_ramp, p.impact_stop)
+    ft = 0.0
+    if p.torsional_imposed == 0:
+        ft = impact_load(p.Ft, p.waveform, p.omega_impact, p.phase_t, env, t)
+    wob, tob = 0.0, 0.0
+    if p.law == 1:
+        omega_law, t_app, held = om[b], 0.0, False
+        if p.stick == 1 and p.torsional_imposed == 0 and abs(om[b]) < p.stick_speed:
+            # Karnopp: a slow bit is held while the torque on it stays inside the breakaway
+            # range, else the law acts in the direction it breaks away in
+            t_app = bit_applied_torque(th, om, rows[ROW_K_TORSION], rows[ROW_C_TORSION],
+                                       rows[ROW_DRAG_TORSION], p.drag, surface_torque, ft)
+            omega_law = karnopp_direction(t_app, doc, v[b], p.eps, p.sigma, p.a, p.N, p.wear,
+                                          p.mu, p.gamma, p.contact, p.static_ratio)
+            held = omega_law == 0.0
+        wob, tob = bit_rock_force(doc, v[b], omega_law, p.eps, p.sigma, p.a, p.N, p.zeta,
+                                  p.wear, p.mu, p.gamma, p.contact)
+        if held:
+            # held: the rock returns the applied torque plus j omega_b / dt, which brings the
+            # speed to zero within a few steps instead of letting it chatter about zero
+            tob = t_app + om[b] / (rows[ROW_INV_INERTIA][b] * p.dt)
     diag[D_WOB] = wob
     diag[D_TOB] = tob
     diag[D_DOC] = doc
@@ -121,7 +138,6 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
     for i in range(n):
         du[i] = v[i]
         dth[i] = om[i]
-    env = impact_envelope(t, p.impact_start, p.impact_ramp, p.impact_stop)
     if p.axial_imposed == 1:
         for i in range(n):
             dv[i] = 0.0
@@ -135,17 +151,6 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
         for i in range(n):
             dom[i] = 0.0
     else:
-        ft = impact_load(p.Ft, p.waveform, p.omega_impact, p.phase_t, env, t)
-        if p.stick == 1 and p.law == 1 and abs(om[b]) < p.stick_speed:
-            # Karnopp: a slow bit is held while the torque on it stays inside the breakaway
-            # range; held, the rock returns that torque plus j omega_b / dt, which brings the
-            # speed to zero within a few steps instead of letting it chatter about zero
-            t_app = bit_applied_torque(th, om, rows[ROW_K_TORSION], rows[ROW_C_TORSION],
-                                       rows[ROW_DRAG_TORSION], p.drag, surface_torque, ft)
-            hold = t_app + om[b] / (rows[ROW_INV_INERTIA][b] * p.dt)
-            tob = karnopp_torque(t_app, hold, doc, v[b], p.eps, p.sigma, p.a, p.N, p.wear,
-                                 p.mu, p.gamma, p.contact, p.static_ratio)
-            diag[D_TOB] = tob
         chain_acceleration(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION],
                            rows[ROW_C_TORSION], rows[ROW_ZERO], surface_torque, ft - tob, f, dom)
         if p.drag == 1:
