@@ -1,6 +1,6 @@
 """The light bit's step dependence (docs/model.md, "A light bit: investigation only").
 
-    python tests/kernels/light_bit_chatter.py    # about 5 min on one core
+    python tests/kernels/light_bit_chatter.py    # about 3 min on one core
 
 Not a test module. A string close to the reference code's main case (Aarsnes and van de Wouw
 2019: 2000 m of 5 in pipe, no weight, eps = sigma = 60 MPa, l = 11 mm, N = 4, 30 rpm, 30 m/h)
@@ -36,14 +36,19 @@ def reference_case(bit_fraction, **overrides):
 
 
 def row(bit_fraction, dt, t_end=20.0, **overrides):
+    """One table row: the summaries of the second half of ``t_end``, and the axial sign
+    changes per second over 5-10 s of a second run traced at every step."""
     p = reference_case(bit_fraction, **overrides)
-    r = run_point(p, Solver(dt=dt, t_end=t_end, t_transient=t_end / 2), Output(stride=1))
+    stride = max(1, round(1e-3 / dt))
+    r = run_point(p, Solver(dt=dt, t_end=t_end, t_transient=t_end / 2), Output(stride=stride))
     tr = {k: r.traces[i] for i, k in enumerate(TRACE_NAMES)}
     late = tr["time"] >= t_end / 2
-    t, u, v, om = (tr[k][late] for k in ("time", "bit_axial_displacement",
-                                         "bit_axial_velocity", "bit_rotary_speed"))
+    t, u, om = (tr[k][late] for k in ("time", "bit_axial_displacement", "bit_rotary_speed"))
     s = dict(zip(SUMMARY_NAMES, r.summary))
-    flips = np.sum(np.sign(v[1:]) != np.sign(v[:-1])) / (t[-1] - t[0])
+    short = run_point(p, Solver(dt=dt, t_end=10.0), Output(stride=1))
+    ts, v = (short.traces[TRACE_NAMES.index(k)] for k in ("time", "bit_axial_velocity"))
+    v = v[ts >= 5.0]
+    flips = np.sum(np.sign(v[1:]) != np.sign(v[:-1])) / 5.0
     kick = p.contact_stress * p.bit_radius * p.wear_flat_length * dt / p.bit_mass
     rop = (u[-1] - u[0]) / (t[-1] - t[0]) * 3600
     print(f"| {p.bit_mass:.1f} | {overrides or ''} | {dt:g} | {rop:.1f} "
