@@ -43,7 +43,8 @@ class Channel:
     top_stiffness, top_damping : the top-drive spring-damper on node 0;
     gain : bit load per metre of depth of cut [N/m or N m/m] (``kappa``);
     weight : the channel's bit coordinate's weight in ``dd`` (1 axially, ``-V0/Omega0``
-        [m/rad] in torsion)
+        [m/rad] in torsion); drag : (n,) absolute (mud) drag of each node, on the diagonal
+        of C [N s/m or N m s/rad] (``model.options``)
     """
 
     name: str
@@ -54,6 +55,10 @@ class Channel:
     top_damping: float
     gain: float
     weight: float
+    drag: np.ndarray | None = None
+
+    def node_drag(self) -> np.ndarray:
+        return np.zeros(self.n_nodes) if self.drag is None else np.asarray(self.drag, float)
 
     @property
     def n_nodes(self) -> int:
@@ -71,7 +76,7 @@ class Channel:
                 mat[i + 1, i + 1] += val
                 mat[i, i + 1] -= val
                 mat[i + 1, i] -= val
-        return np.diag(self.inertia), c_mat, k_mat
+        return np.diag(self.inertia), c_mat + np.diag(self.node_drag()), k_mat
 
     def first_order(self) -> np.ndarray:
         """The (2n, 2n) first-order matrix of the free chain, state ``(x, x')``."""
@@ -98,6 +103,7 @@ class Channel:
         k_diag[1:] += k
         c_diag[:-1] += c
         c_diag[1:] += c
+        c_diag += self.node_drag()
         g = m[0] * s * s + c_diag[0] * s + k_diag[0]
         dg = 2.0 * m[0] * s + c_diag[0]
         for i in range(1, n):
@@ -111,7 +117,7 @@ class Channel:
         """Eigenvalues ``lam_k`` [1/s] of the free chain and the residues ``r_k`` of its bit
         receptance, ``G(s) = sum_k r_k / (s - lam_k)`` (modal expansion); remembered per
         process by chain (the points of a map mostly share their string)."""
-        arrays = (self.inertia, self.stiffness, self.damping,
+        arrays = (self.inertia, self.stiffness, self.damping, self.node_drag(),
                   np.array([self.top_stiffness, self.top_damping]))
         key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in arrays)
                            + str(self.n_nodes).encode()).digest()
@@ -182,6 +188,11 @@ def check_steady(p) -> None:
             raise ValueError(f"params.{key} = {getattr(p, key)!r}: an impact load has no steady "
                              "drilling state to linearise about; the stability analysis needs "
                              "both impact amplitudes = 0")
+    if p.static_friction == "karnopp" and p.rotary_speed <= p.static_friction_speed:
+        raise ValueError(f"params.static_friction_speed = {p.static_friction_speed!r}: the "
+                         f"Karnopp band reaches the rotary speed {p.rotary_speed!r} rad/s, so "
+                         "steady drilling is inside the stick law; the stability analysis "
+                         "needs rotary_speed > static_friction_speed")
     if p.axial_motion == "imposed" and p.torsional_motion == "imposed":
         raise ValueError("params.axial_motion and params.torsional_motion are both 'imposed': "
                          "nothing moves, there is no root; simulate at least one channel")
@@ -199,10 +210,12 @@ def linear_model(p) -> LinearModel:
     if p.axial_motion == "simulated":
         channels.append(Channel("axial", chain.mass, chain.axial_stiffness, chain.axial_damping,
                                 p.top_axial_stiffness, p.top_axial_damping,
-                                gain=eps * a * p.cutter_inclination * n_blades, weight=1.0))
+                                gain=eps * a * p.cutter_inclination * n_blades, weight=1.0,
+                                drag=chain.axial_drag))
     if p.torsional_motion == "simulated":
         channels.append(Channel("torsional", chain.inertia, chain.torsional_stiffness,
                                 chain.torsional_damping, p.top_torsional_stiffness,
                                 p.top_torsional_damping, gain=0.5 * eps * a * a * n_blades,
-                                weight=-p.feed_velocity / p.rotary_speed))
+                                weight=-p.feed_velocity / p.rotary_speed,
+                                drag=chain.torsional_drag))
     return LinearModel(tuple(channels), tau0, d0, wob, tob, law=p.bit_rock_law == "detournay")

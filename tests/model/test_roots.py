@@ -263,3 +263,24 @@ def test_no_steady_state_is_refused_by_name(override, key):
 def test_bad_count_is_refused(count):
     with pytest.raises(ValueError, match="count"):
         cpd_sweep.stability_roots({}, count)
+
+
+def test_absolute_drag_is_damping_on_the_diagonal():
+    """A one-node model's absolute (mud) drag acts as its top damper does: moving 15 of the 40
+    N m s/rad of damping into ``bit_torsional_drag`` changes no root, and a run from the steady
+    state (which carries the drag torque) grows at that root."""
+    params, _ = torsional_delay(1.3)
+    root, _ = leading(params)
+    split = dict(params, top_torsional_damping=25.0, bit_torsional_drag=15.0,
+                 initial_bit_rotary_speed_perturbation=1e-4)
+    moved, _ = leading(split)
+    assert abs(moved - root) <= 1e-10 * abs(root)
+    s, _ = run_and_fit(split, "torsional", 10.0, 1.0)
+    assert s.real == pytest.approx(root.real, rel=1e-3)
+    assert s.imag == pytest.approx(root.imag, rel=1e-4)
+
+
+def test_karnopp_band_reaching_the_rotary_speed_is_refused():
+    with pytest.raises(ValueError, match="params.static_friction_speed"):
+        cpd_sweep.stability_roots({"static_friction": "karnopp", "static_friction_speed": 5.0,
+                                   "rotary_speed": 4.0})
