@@ -277,6 +277,9 @@ def plot_any(path: str | Path, out: str | Path | None = None, window="analysis")
     ``plots.plot_file``. Returns the paths written."""
     path = Path(path)
     with xr.open_dataset(path) as ds:
+        if "direction" in ds.dims and "continuation" in ds.attrs:  # up and down: hysteresis
+            from cpd_sweep.study.hysteresis import plot_hysteresis
+            return [_save(plot_hysteresis(ds.load()), plots._output_path(path, out))]
         if not is_regime_file(ds):
             return [plots.plot_file(path, out, window)]
         ds = ds.load()
