@@ -21,6 +21,7 @@ def paper_from_rest(**overrides):
     return p, r
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 @pytest.mark.parametrize("switch", ["paper", "moving_down"])
 def test_contact_switch_in_the_kernel(switch):
     # above the previous blade's path (d < 0) and moving down, the wear flats carry sigma a l
@@ -40,6 +41,7 @@ def test_contact_switch_in_the_kernel(switch):
                                rtol=1e-12)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_karnopp_reproduces_the_stick_slip_oscillator():
     t, om, sticks, _ = sso.cycles(1e-4)
     # from rest on the unwound spring: held until the spring torque reaches T_s, then out of
@@ -69,6 +71,7 @@ def sign_changes_while_slow(r, threshold):
     return int(np.sum((np.sign(om[1:]) != np.sign(om[:-1])) & slow))
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_stuck_bit_no_longer_chatters():
     p, chatters = paper_from_rest()
     _, karnopp = paper_from_rest(static_friction="karnopp")
@@ -95,3 +98,31 @@ def test_bad_option_values_are_refused():
         make_params({"contact_switch": "always"})
     with pytest.raises(ValueError, match="static_friction_speed = 0.0: out of range"):
         make_params({"static_friction_speed": 0.0})
+
+
+def test_karnopp_breakaway_range_is_the_cutting_plus_static_friction_torque():
+    # hand formulas: T_c = 1/2 eps a^2 N d, T_f = 1/2 mu gamma a^2 sigma l; the bit is held
+    # for -ratio T_f <= T <= T_c + ratio T_f, breaks forward above, backward below
+    from cpd_sweep.physics.bit_rock import karnopp_direction
+    eps, sigma, a, n, wear, mu, gamma, ratio, d = 100e6, 80e6, 0.1, 4.0, 2e-3, 0.6, 1.0, 1.3, 5e-4
+    t_c = 0.5 * eps * a * a * n * d
+    t_s = ratio * 0.5 * mu * gamma * a * a * sigma * wear
+    for t_app, expected in ((t_c + t_s * 0.999, 0.0), (t_c + t_s * 1.001, 1.0),
+                            (-t_s * 0.999, 0.0), (-t_s * 1.001, -1.0), (0.0, 0.0)):
+        assert karnopp_direction(t_app, d, 1e-3, eps, sigma, a, n, wear, mu, gamma, 0,
+                                 ratio) == expected, t_app
+    # off bottom (d < 0) by the paper's switch the wear flats carry nothing: no static range
+    assert karnopp_direction(1e-9, -1e-4, 1e-3, eps, sigma, a, n, wear, mu, gamma, 0,
+                             ratio) == 1.0
+
+
+def test_first_stick_from_rest_lasts_the_closed_form_time():
+    # the textbook oscillator from rest on an unwound spring (stick_slip_oscillator.py): held
+    # exactly still until the spring torque k Omega0 t reaches T_s, at T_s / (k Omega0) =
+    # 0.75 s; a cheap run (1 s, one node), so NUMBA_DISABLE_JIT coverage reaches the held bit
+    dt = 1e-3
+    r = run_point(sso.params(), Solver(dt=dt, t_end=1.0), Output(stride=1))
+    t, om = trace(r, "time"), trace(r, "bit_rotary_speed")
+    t_break = sso.RATIO * sso.TD / (sso.K * sso.OMEGA0)
+    assert np.all(np.abs(om[t < t_break - dt]) < 1e-12)
+    assert np.all(om[t > t_break + 2 * dt] > sso.BAND)

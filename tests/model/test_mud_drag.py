@@ -77,6 +77,7 @@ def test_drag_per_section_and_at_the_bit_on_the_pipe_collar_string():
     np.testing.assert_allclose(-lam.real, DELTA, rtol=1e-9)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_free_decay_of_the_first_modes_gives_the_drag_decay_rate(monkeypatch):
     # released from its first axial and torsional mode shapes on the steady state (which must
     # carry the drag at V0, Omega0, else the bit drifts off it), each decays at exp(-delta t)
@@ -113,6 +114,7 @@ DRAG = {"pipe_axial_drag": 40.0, "pipe_torsional_drag": 0.6, "collar_axial_drag"
         "intrinsic_specific_energy": 50e6, "contact_stress": 50e6}
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_steady_state_with_drag_is_in_static_equilibrium():
     # the hook carries the buoyed weight less the WOB and the whole string's drag at V0; the
     # table drives the TOB and the whole string's drag at Omega0; and the state stays put

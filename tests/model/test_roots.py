@@ -162,6 +162,7 @@ def run_and_fit(params, channel, t_end, t_from, dt=1e-4, stride=10):
     return fitted(ds, name, steady, t_from)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 @pytest.mark.parametrize("case, factor, seed, t_end", [
     (axial_chatter, 1.3, 1e-7, 12.0), (axial_chatter, 0.7, 1e-4, 6.0),
     (torsional_delay, 1.3, 1e-4, 10.0), (torsional_delay, 0.7, 1e-4, 8.0)])
@@ -201,6 +202,7 @@ def check_full_string(preset, overrides, seed, t_end):
     return params, root, ds, sim
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_full_string_root_and_mode_match_the_simulation():
     """The 81-node string of `paper` (hard rock, unstable at 5.8 Hz) from steady drilling with a
     1e-6 rad/s seed: growth and frequency of the bit speed; and the leading mode's bit
@@ -265,6 +267,7 @@ def test_bad_count_is_refused(count):
         cpd_sweep.stability_roots({}, count)
 
 
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
 def test_absolute_drag_is_damping_on_the_diagonal():
     """A one-node model's absolute (mud) drag acts as its top damper does: moving 15 of the 40
     N m s/rad of damping into ``bit_torsional_drag`` changes no root, and a run from the steady
