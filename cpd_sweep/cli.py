@@ -6,6 +6,7 @@
     python -m cpd_sweep plot RESULTS.nc [-o PNG|DIR]   # a figure of a result file
     python -m cpd_sweep calibrate FILE.toml [-o DIR] [--scheduler S]   # fit free parameters
     python -m cpd_sweep compare [RESULTS_DIR] [-o FILE.md] [--robust DIR]  # vs the paper's claims
+    python -m cpd_sweep compare DIR --preset paper_stickslip   # the same sweeps on a rival preset
 
 A case file writes one run (``results/<file stem>.nc``); a sweep file writes one file over the
 grid (``results/<sweep name>.nc``). Exit codes: 0 every point ok, 1 some point failed, went
@@ -123,6 +124,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="results of the same studies at another setting (dt/2, an earlier "
                         "window); a verdict that changes there is marked not robust "
                         "(repeatable)")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="the results are the shipped sweeps run on this preset instead of "
+                        "their own (e.g. paper_stickslip)")
     return ap
 
 
@@ -323,7 +327,8 @@ def _compare(args) -> int:
             print(f"error: {folder}: not a folder", file=sys.stderr)
             return 2
     try:
-        table = paper.markdown(paper.report(args.folder, others=tuple(args.robust)))
+        table = paper.markdown(paper.report(args.folder, others=tuple(args.robust),
+                                             preset=args.preset))
     except ValueError as exc:  # a file that is not its study's sweep, or unreadable
         print(f"error: {exc}", file=sys.stderr)
         return 2

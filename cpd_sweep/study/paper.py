@@ -19,6 +19,7 @@ marks each verdict ``robust`` or ``not robust`` with the numbers of every settin
 """
 from __future__ import annotations
 
+import dataclasses
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -108,10 +109,13 @@ def _sweep_difference(got, want) -> str:
     return ""
 
 
-def check_study(ds: xr.Dataset, study: str, path: str | Path = "") -> None:
+def check_study(ds: xr.Dataset, study: str, path: str | Path = "",
+                preset: str | None = None) -> None:
     """Raise ValueError (the message starts with ``path``) unless ``ds`` holds the results of
     the study's shipped sweep: its ``sweep_name``, and, where ``sweeps/<study>.toml`` is at
-    hand (a source checkout), the same preset, ``[params]``, axes and solver as that file."""
+    hand (a source checkout), the same preset, ``[params]``, axes and solver as that file.
+    With ``preset``, the shipped sweep run on that preset instead of its own (a rival preset,
+    e.g. ``paper_stickslip``: everything else must still be the shipped sweep's)."""
     from cpd_sweep.sweep.sweepfile import load_sweep, parse_sweep
     run = f"; run python -m cpd_sweep sweeps/{study}.toml"
     name = ds.attrs.get("sweep_name")
@@ -131,9 +135,13 @@ def check_study(ds: xr.Dataset, study: str, path: str | Path = "") -> None:
     except (KeyError, ValueError) as exc:
         raise ValueError(f"{path}: not the {study} sweep (its sweep_toml attribute is missing "
                          f"or not a valid sweep file: {exc}){run}") from None
-    diff = _sweep_difference(got, load_sweep(shipped))
+    want = load_sweep(shipped)
+    if preset is not None:
+        want = dataclasses.replace(want, preset=preset)
+    diff = _sweep_difference(got, want)
     if diff:
-        raise ValueError(f"{path}: not the {study} sweep of {shipped} (it has {diff}){run}")
+        on = f" on preset {preset!r}" if preset is not None else ""
+        raise ValueError(f"{path}: not the {study} sweep of {shipped}{on} (it has {diff}){run}")
 
 
 def open_results(path: str | Path) -> xr.Dataset:
@@ -156,30 +164,33 @@ def setting(ds: xr.Dataset) -> str:
     return f"dt {dt:g} s, window {window}"
 
 
-def _study_rows(folder: Path, study: str, shipped: bool = True) -> tuple[list[Row], str]:
+def _study_rows(folder: Path, study: str, shipped: bool = True,
+                preset: str | None = None) -> tuple[list[Row], str]:
     """The study's rows from ``folder/<study>.nc`` and its setting; ``shipped``: the file must
-    be the shipped sweep (:func:`check_study`), else only a sweep of that name (a variant at
-    another dt or window)."""
+    be the shipped sweep (:func:`check_study`, on ``preset`` if given), else only a sweep of
+    that name (a variant at another dt or window)."""
     path = Path(folder) / f"{study}.nc"
     if not path.exists():
         return [Row(c, "-", NOT_RUN) for c in CLAIMS if c.study == study], ""
     ds = open_results(path)
     if shipped:
-        check_study(ds, study, path)
+        check_study(ds, study, path, preset)
     elif ds.attrs.get("sweep_name") != study:
         raise ValueError(f"{path}: not a variant of the {study} sweep (its sweep_name is "
                          f"{ds.attrs.get('sweep_name')!r})")
     return compare(ds, study), setting(ds)
 
 
-def report(results_dir: str | Path = "results", others: tuple = ()) -> list[Row]:
+def report(results_dir: str | Path = "results", others: tuple = (),
+           preset: str | None = None) -> list[Row]:
     """Every claim, evaluated on ``results_dir/<study>.nc`` where that file exists; with
     ``others``, folders of the same studies at other settings (dt/2, an earlier window), each
-    row also carries their verdicts for :attr:`Row.robust`. Raises ValueError naming the file
-    for one that is not the study's sweep (:func:`check_study`) or cannot be read."""
+    row also carries their verdicts for :attr:`Row.robust`; with ``preset``, the results are
+    the shipped sweeps run on that preset instead of their own. Raises ValueError naming the
+    file for one that is not the study's sweep (:func:`check_study`) or cannot be read."""
     rows = []
     for study in dict.fromkeys(c.study for c in CLAIMS):
-        base, _ = _study_rows(results_dir, study)
+        base, _ = _study_rows(results_dir, study, preset=preset)
         checks: list[list[tuple[str, str, str]]] = [[] for _ in base]
         for folder in others:
             other, label = _study_rows(folder, study, shipped=False)

@@ -331,3 +331,21 @@ def test_penetration_bounce_and_reverse_rotation_rules():
     assert reverse(two(stick_fraction=[0.15, 0.0], S2=[10.0, 0.0]))[1] == verdicts.REPRODUCED
     assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT  # forward
     assert reverse(two(stick_fraction=[0.0, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT
+
+
+def test_compare_on_a_rival_preset_needs_the_preset_named(tmp_path, capsys):
+    """The shipped sweep on another preset is judged only with ``--preset`` naming it, and a
+    file on the shipped preset is refused under another one."""
+    rival, own = tmp_path / "rival", tmp_path / "own"
+    rival.mkdir(), own.mkdir()
+    ds = fig11_like(lambda a, t: 0.1)
+    ds.to_netcdf(own / "fig11.nc")
+    toml = FIG11.read_text().replace('preset = "paper"', 'preset = "paper_stickslip"')
+    assert toml != FIG11.read_text()
+    ds.assign_attrs(sweep_toml=toml).to_netcdf(rival / "fig11.nc")
+    capsys.readouterr()
+    assert main(["compare", str(rival)]) == 2
+    assert "preset 'paper_stickslip', not 'paper'" in capsys.readouterr().err
+    assert main(["compare", str(rival), "--preset", "paper_stickslip"]) == 0
+    assert main(["compare", str(own), "--preset", "paper_stickslip"]) == 2
+    assert "on preset 'paper_stickslip' (it has preset 'paper'" in capsys.readouterr().err
