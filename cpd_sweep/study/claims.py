@@ -86,18 +86,25 @@ def _rop_gain(ds):
         True if abs(gain - 4.6) <= 1.0 else (None if abs(gain - 4.6) <= 3.0 else False)
 
 
+#: share of the 30 s window (0.1 %, 30 ms) below which time stuck, backwards or off bottom
+#: is a switch of the bit-rock law chattering for a few steps, not a phase: the 5.9 Hz
+#: oscillation of paper_stickslip at dt = 5e-5 s is off bottom for one sample (1.7e-6)
+MIN_SHARE = 1e-3
+
+
 def _bounce(ds):
     off = float(point(ds, mode="none")["bounce_fraction"])
-    return f"off bottom {100 * off:.1f} % of time", off > 0
+    return f"off bottom {100 * off:.3g} % of time", off >= MIN_SHARE
 
 
 def _sticks(p, reverse=False) -> bool:
-    return float(p["stick_fraction"]) > 0 and (float(p["S2"]) > 0 or not reverse)
+    return float(p["stick_fraction"]) >= MIN_SHARE and \
+        (float(p["S2"]) / 100 >= MIN_SHARE or not reverse)
 
 
 def _stick_text(p) -> str:
-    return f"stick {100 * float(p['stick_fraction']):.1f} % of time, " \
-        f"backward {float(p['S2']):.1f} %"
+    return f"stick {100 * float(p['stick_fraction']):.3g} % of time, " \
+        f"backward {float(p['S2']):.3g} %"
 
 
 def _stick_slip(mode, want: bool, reverse=False):

@@ -328,9 +328,14 @@ def test_penetration_bounce_and_reverse_rotation_rules():
     assert equal(two(penetration=[0.0637, 0.0700]))[1] == verdicts.NOT  # 10 % apart
     assert bounce(two(bounce_fraction=[0.05, 0.0]))[1] == verdicts.REPRODUCED
     assert bounce(two(bounce_fraction=[0.0, 0.0]))[1] == verdicts.NOT
+    # one sample off bottom in a 30 s window at dt = 5e-5 s is chatter, not bounce
+    assert bounce(two(bounce_fraction=[1.7e-6, 0.0]))[1] == verdicts.NOT
     assert reverse(two(stick_fraction=[0.15, 0.0], S2=[10.0, 0.0]))[1] == verdicts.REPRODUCED
     assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT  # forward
     assert reverse(two(stick_fraction=[0.0, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT
+    # a few samples stuck or backwards (below 0.1 % of the window) are not a phase
+    assert reverse(two(stick_fraction=[2e-5, 0.0], S2=[10.0, 0.0]))[1] == verdicts.NOT
+    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.002, 0.0]))[1] == verdicts.NOT
 
 
 def test_compare_on_a_rival_preset_needs_the_preset_named(tmp_path, capsys):
