@@ -354,3 +354,14 @@ def test_compare_on_a_rival_preset_needs_the_preset_named(tmp_path, capsys):
     assert main(["compare", str(rival), "--preset", "paper_stickslip"]) == 0
     assert main(["compare", str(own), "--preset", "paper_stickslip"]) == 2
     assert "on preset 'paper_stickslip' (it has preset 'paper'" in capsys.readouterr().err
+    # its dt/2 run, where S1 at Ft = 1 kN m falls instead of staying flat: not robust
+    half = tmp_path / "rival_dt2"
+    half.mkdir()
+    fig11_like(lambda a, t: 0.3 - 0.02 * a * t).assign_attrs(sweep_toml=toml).to_netcdf(
+        half / "fig11.nc")
+    assert main(["compare", str(rival), "--preset", "paper_stickslip", "--robust",
+                 str(half)]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if "Ft = 1000 N m: S1 falls" in line)
+    assert "| not | " in row and "not robust: " in row and "falls (" in row
+    assert "not robust: " in out and "not robust: 0 of " not in out
