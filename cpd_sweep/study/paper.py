@@ -4,6 +4,7 @@ as the markdown table of ``docs/validation.md``, after checking that each file i
 shipped sweep (:func:`check_study`):
 
     python -m cpd_sweep compare results/          # every study found in results/
+    python -m cpd_sweep compare results/ss --preset paper_stickslip --robust results/ss_dt2
 
 Verdicts (the rules are in :mod:`cpd_sweep.study.verdicts`): ``reproduced`` (within the claim's
 tolerance and of the paper's sign, or the same trend word); ``partly`` (within three tolerances
