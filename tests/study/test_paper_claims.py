@@ -328,6 +328,40 @@ def test_penetration_bounce_and_reverse_rotation_rules():
     assert equal(two(penetration=[0.0637, 0.0700]))[1] == verdicts.NOT  # 10 % apart
     assert bounce(two(bounce_fraction=[0.05, 0.0]))[1] == verdicts.REPRODUCED
     assert bounce(two(bounce_fraction=[0.0, 0.0]))[1] == verdicts.NOT
+    # one sample off bottom in a 30 s window at dt = 5e-5 s is chatter, not bounce
+    assert bounce(two(bounce_fraction=[1.7e-6, 0.0]))[1] == verdicts.NOT
     assert reverse(two(stick_fraction=[0.15, 0.0], S2=[10.0, 0.0]))[1] == verdicts.REPRODUCED
     assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT  # forward
     assert reverse(two(stick_fraction=[0.0, 0.0], S2=[0.0, 0.0]))[1] == verdicts.NOT
+    # a few samples stuck or backwards (below 0.1 % of the window) are not a phase
+    assert reverse(two(stick_fraction=[2e-5, 0.0], S2=[10.0, 0.0]))[1] == verdicts.NOT
+    assert reverse(two(stick_fraction=[0.15, 0.0], S2=[0.002, 0.0]))[1] == verdicts.NOT
+
+
+def test_compare_on_a_rival_preset_needs_the_preset_named(tmp_path, capsys):
+    """The shipped sweep on another preset is judged only with ``--preset`` naming it, and a
+    file on the shipped preset is refused under another one."""
+    rival, own = tmp_path / "rival", tmp_path / "own"
+    rival.mkdir(), own.mkdir()
+    ds = fig11_like(lambda a, t: 0.1)
+    ds.to_netcdf(own / "fig11.nc")
+    toml = FIG11.read_text().replace('preset = "paper"', 'preset = "paper_stickslip"')
+    assert toml != FIG11.read_text()
+    ds.assign_attrs(sweep_toml=toml).to_netcdf(rival / "fig11.nc")
+    capsys.readouterr()
+    assert main(["compare", str(rival)]) == 2
+    assert "preset 'paper_stickslip', not 'paper'" in capsys.readouterr().err
+    assert main(["compare", str(rival), "--preset", "paper_stickslip"]) == 0
+    assert main(["compare", str(own), "--preset", "paper_stickslip"]) == 2
+    assert "on preset 'paper_stickslip' (it has preset 'paper'" in capsys.readouterr().err
+    # its dt/2 run, where S1 at Ft = 1 kN m falls instead of staying flat: not robust
+    half = tmp_path / "rival_dt2"
+    half.mkdir()
+    fig11_like(lambda a, t: 0.3 - 0.02 * a * t).assign_attrs(sweep_toml=toml).to_netcdf(
+        half / "fig11.nc")
+    assert main(["compare", str(rival), "--preset", "paper_stickslip", "--robust",
+                 str(half)]) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if "Ft = 1000 N m: S1 falls" in line)
+    assert "| not | " in row and "not robust: " in row and "falls (" in row
+    assert "not robust: " in out and "not robust: 0 of " not in out
