@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from cpd_sweep.study.claims import CLAIMS
+from cpd_sweep.study.claims import CLAIMS as PAPER_CLAIMS
+from cpd_sweep.study.switch_on_claims import SECTION as SWITCH_ON, SWITCH_ON_CLAIMS
 from cpd_sweep.study.verdicts import (
     EVIDENCE,
     NOT_RUN,
@@ -38,6 +39,8 @@ from cpd_sweep.study.verdicts import (
 )
 
 SWEEPS = Path(__file__).resolve().parents[2] / "sweeps"  # the shipped studies (source checkout)
+#: the table's rows: the paper's 65 claims, then the headline re-asked on the switch-on studies
+CLAIMS = PAPER_CLAIMS + SWITCH_ON_CLAIMS
 
 
 # --- claim builders -----------------------------------------------------------------------
@@ -203,7 +206,18 @@ def report(results_dir: str | Path = "results", others: tuple = (),
 
 
 def summary(rows: list[Row]) -> str:
-    """The count of verdicts, of weak evidence among the reproduced, and of robust verdicts."""
+    """The count of verdicts, of weak evidence among the reproduced, and of robust verdicts,
+    over the paper's claims; then the verdicts of the switch-on rows apart."""
+    switch_on = [r for r in rows if r.claim.section == SWITCH_ON]
+    text = _paper_summary([r for r in rows if r.claim.section != SWITCH_ON])
+    if switch_on:
+        text += "\nswitch-on (the headline asked from a developed stick-slip): " + ", ".join(
+            f"{v} {sum(r.verdict == v for r in switch_on)}" for v in VERDICTS) + \
+            f" (of {len(switch_on)})"
+    return text
+
+
+def _paper_summary(rows: list[Row]) -> str:
     counts = ", ".join(f"{v} {sum(r.verdict == v for r in rows)}" for v in VERDICTS)
     weak = [r for r in rows if r.verdict == REPRODUCED and r.claim.evidence]
     kinds = {k: sum(k in r.claim.evidence for r in weak) for k in EVIDENCE}
