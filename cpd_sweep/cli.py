@@ -241,7 +241,8 @@ def _dry_run(sweep, args) -> int:
     workers = 1 if sched == "synchronous" else args.workers or c.workers
     target = args.output or Path("results") / f"{sweep.name}.nc"
     compute = Compute(sched, workers, args.chunk_size or c.chunk_size)
-    costs = point_costs(grid, sweep.preset, sweep.solver, exact=True)
+    stability = out.analysis == "stability"
+    costs = None if stability else point_costs(grid, sweep.preset, sweep.solver, exact=True)
     print(f"{sweep.name}: {sweep.description} ({args.file}, sha256 {sweep.sha256[:12]})")
     print(f"grid: {grid.size} points = " + " x ".join(f"{a.name} {len(a)}" for a in grid.axes))
     for a in grid.axes:
@@ -249,6 +250,8 @@ def _dry_run(sweep, args) -> int:
         for key, zipped in a.sets.items():
             if key != a.name:
                 print(f"    {key}: {_listed(zipped)}")
+    if stability:
+        return _dry_run_roots(sweep, target, compute)
     s = sweep.solver
     print(f"solver: dt {s.dt} s, t_end {s.t_end} s, t_transient {s.t_transient} s")
     parallel = grid.size
@@ -281,6 +284,21 @@ def _dry_run(sweep, args) -> int:
     if len(costs.errors) > 20:
         print(f"will fail: ... and {(len(costs.errors) - 20) * costs.count} more points")
     check_sweep(sweep, target, compute)  # what the run would refuse: after the report
+    return 0
+
+
+def _dry_run_roots(sweep, target, compute) -> int:
+    """The rest of the dry run of a stability sweep: no time steps, a time per point."""
+    from cpd_sweep.sweep.preflight import check_sweep
+    from cpd_sweep.sweep.schedule import ROOT_POINT_S, _duration
+    n = sweep.grid.size
+    print("analysis: stability (the leading characteristic root of steady drilling per point)")
+    print(f"time: roughly {_duration(n * ROOT_POINT_S)} at {ROOT_POINT_S:g} s per point, "
+          f"{_duration(n * ROOT_POINT_S / min(compute.workers, n))} on {compute.workers} "
+          "worker(s)")
+    print(f"output: {target}: growth_rate, frequency, unstable_roots, about "
+          f"{n * 25 / 1e6:.3g} MB before compression")
+    check_sweep(sweep, target, compute)
     return 0
 
 

@@ -33,6 +33,9 @@ from cpd_sweep.model.initial import steady_loads
 _POLE_CACHE: dict[bytes, tuple] = {}
 _POLE_LOCK = threading.Lock()
 IMPACT_KEYS = ("axial_impact_amplitude", "torsional_impact_amplitude")
+# every parameter check_steady reads (a sweep checks each combination of the axes setting them)
+STEADY_KEYS = IMPACT_KEYS + ("static_friction", "static_friction_speed", "rotary_speed",
+                             "axial_motion", "torsional_motion")
 
 
 @dataclass(frozen=True)

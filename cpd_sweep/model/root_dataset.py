@@ -92,3 +92,19 @@ def stability_roots(params: Params | dict | None = None, count: int = 6) -> xr.D
                  simulated_channels=" ".join(ch.name for ch in model.channels),
                  method="Chebyshev collocation guesses, Newton on D(s), argument-principle count")
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+ROOT_NAMES = ("growth_rate", "frequency", "unstable_roots")
+
+
+def leading_root(params: Params | dict | None = None) -> dict:
+    """The rightmost characteristic root of steady drilling, as a sweep point keeps it:
+    ``{"growth_rate": Re s [1/s], "frequency": Im s / 2 pi [Hz], "unstable_roots": roots in
+    Re s > 0 (conjugates counted)}``; the same numbers as ``stability_roots(params, count=1)``
+    (without the mode shape). Raises ValueError naming the key where there is no steady state."""
+    if not isinstance(params, Params):
+        params = make_params(params)
+    found = rightmost_roots(linear_model(params), 1)
+    s = found.roots[0]
+    return {"growth_rate": float(s.real), "frequency": float(s.imag / (2.0 * np.pi)),
+            "unstable_roots": int(found.unstable)}

@@ -270,13 +270,18 @@ def is_regime_file(ds: xr.Dataset) -> bool:
 
 
 def plot_any(path: str | Path, out: str | Path | None = None, window="analysis") -> list[Path]:
-    """Plot a result file. A regime or switch-on result (:func:`is_regime_file`) gives the
+    """Plot a result file. A stability sweep (``analysis = "stability"`` attribute) gives the
+    stability map (:func:`cpd_sweep.study.stability_map.plot_stability_map`). A regime or
+    switch-on result (:func:`is_regime_file`) gives the
     regime map at ``out`` (as :func:`cpd_sweep.study.plots.plot_file` names it) and, for a
     single start (a cure map), beside it ``<stem>_cost.png`` and, with traces,
     ``<stem>_switch_on.png``; any other file goes to
     ``plots.plot_file``. Returns the paths written."""
     path = Path(path)
     with xr.open_dataset(path) as ds:
+        if ds.attrs.get("analysis") == "stability":  # a stability sweep: the stability map
+            from cpd_sweep.study.stability_map import plot_stability_map
+            return [plot_stability_map(ds.load(), plots._output_path(path, out))]
         if "direction" in ds.dims and "continuation" in ds.attrs:  # up and down: hysteresis
             from cpd_sweep.study.hysteresis import plot_hysteresis
             return [_save(plot_hysteresis(ds.load()), plots._output_path(path, out))]

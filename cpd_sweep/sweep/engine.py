@@ -31,7 +31,7 @@ from cpd_sweep.sweep.schedule import (
     scheduler_client,
 )
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_chunk_size, load_sweep
-from cpd_sweep.sweep.tasks import run_chunk, single_threaded_blas, warm_up
+from cpd_sweep.sweep.tasks import root_chunk, run_chunk, single_threaded_blas, warm_up
 
 
 class IncompleteSweep(RuntimeError):
@@ -125,7 +125,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
     resumed = found is not None
     on_disk = found.points if resumed else {}
     todo = [i for i in range(sweep.grid.size) if i not in on_disk]
-    with scheduler_client(compute, warm=bool(todo)) as client:
+    stability = sweep.output.analysis == "stability"  # no kernel runs: nothing to warm up
+    with scheduler_client(compute, warm=bool(todo) and not stability) as client:
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed
                    else Journal.create(jpath, header))
@@ -143,7 +144,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                           f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "
                           f"{len(todo)} to compute{skipped}; git {git_commit()[:12]}")
             t_setup = time.perf_counter()
-            t_warm = warm_up() if todo else 0.0
+            t_warm = warm_up() if todo and not stability else 0.0
             progress = Progress(sweep.name, sweep.grid.size, before, sum(
                 r.status != PointStatus.ok for r in journal.points.values()), quiet)
 
@@ -159,11 +160,13 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                 (chunks, after), task = line_segments(sweep, journal.points, n_chunk), \
                     run_segment
             t_fan = time.perf_counter()
+            if stability:  # the leading root per point: the preset is all a task needs
+                task, args = root_chunk, (sweep.preset,)
+            elif chunks:
+                args = (sweep.preset, sweep.solver, sweep.output.kernel_output, trace_rows,
+                        prime_limits(sweep, todo), sweep.start, sweep.output.save_state)
             if chunks:
-                _fan_out(chunks, (sweep.preset, sweep.solver, sweep.output.kernel_output,
-                                  trace_rows, prime_limits(sweep, todo), sweep.start,
-                                  sweep.output.save_state),
-                         compute, on_result, progress.begin, client, task, after)
+                _fan_out(chunks, args, compute, on_result, progress.begin, client, task, after)
         except BaseException:
             journal.close()
             raise

@@ -177,11 +177,13 @@ def cost_groups(grid: Grid, solver) -> tuple[np.ndarray, int]:
                          if not {same_parameter(s) for s in a.sets} <= ignored])
 
 
-def _validate_point(grid: Grid, preset: str | None, index: int) -> None:
+def _validate_point(grid: Grid, preset: str | None, index: int, check=None) -> None:
     try:
-        merged_params(preset, grid.overrides(index), prefix="")
+        p = merged_params(preset, grid.overrides(index), prefix="")
+        if check is not None:
+            check(p)
     except ValueError as exc:
-        msg = str(exc)
+        msg = str(exc).removeprefix("params.")
         m = _KEY.match(msg)
         if m:
             msg = _source(grid, m.group(0), index) + msg[m.end():]
@@ -209,6 +211,14 @@ def validate_points(grid: Grid, preset: str | None) -> None:
     if len(crossing) > 1:
         for index in groups(grid, crossing)[0]:
             _validate_point(grid, preset, int(index))
+
+
+def validate_steady(grid: Grid, preset: str | None, keys, check) -> None:
+    """Run ``check(params)`` (``model.linear.check_steady``) on every combination of the axes
+    that set one of ``keys`` (the parameters it reads), the other axes at their first value;
+    raise its ValueError with the file key (``axes.<axis>`` or ``params.<key>``) and the point."""
+    for index in groups(grid, axes_setting(grid, keys))[0]:
+        _validate_point(grid, preset, int(index), check)
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,9 @@ from cpd_sweep.sweep.tasks import _nan_summary, run_chunk, warm_up
 # (measured), which is 20 % of a 2 s point at 18 ms. Chunks take every n-th point (strided),
 # so each holds a mix of cheap and dear points and one task per worker still balances.
 TARGET_TASK_S = 2.0
+# Wall time of one stability point (leading_root of the 81-node paper string: 0.1 s measured
+# under load, rounded up), for chunk sizes and the dry run's estimate only
+ROOT_POINT_S = 0.2
 
 
 MAX_PRIMED_LIMITS = 16  # channel limits (two per string), see prime_limits
@@ -56,8 +59,11 @@ def prime_limits(sweep: Sweep, todo: list) -> dict:
 
 def chunk_size_for(sweep: Sweep, todo: list, workers: int) -> int:
     """Points per task for ``chunk_size = "auto"`` (see TARGET_TASK_S)."""
-    costs = point_costs(sweep.grid, sweep.preset, sweep.solver, exact=False)
-    per_point = costs.seconds() / max(sweep.grid.size, 1)
+    if sweep.output.analysis == "stability":
+        per_point = ROOT_POINT_S
+    else:
+        costs = point_costs(sweep.grid, sweep.preset, sweep.solver, exact=False)
+        per_point = costs.seconds() / max(sweep.grid.size, 1)
     by_time = math.ceil(TARGET_TASK_S / max(per_point, 1e-6))
     return max(1, min(by_time, math.ceil(len(todo) / workers)))
 

@@ -44,13 +44,65 @@ def header_for(sweep) -> dict:
         n_time = n_steps // out.stride + 1
     return {"format": 1, "sweep_name": sweep.name, "sweep_sha256": sweep.sha256,
             "n_points": sweep.grid.size, "shape": list(sweep.grid.shape),
-            "summary_names": list(SUMMARY_NAMES), "trace_names": list(out.traces),
+            "summary_names": list(SUMMARY_NAMES if out.analysis == "simulation"
+                                  else out.summary), "trace_names": list(out.traces),
             "n_time": n_time, "save_state": out.save_state}
 
 
 def _attrs(var, **extra) -> dict:
     units = {"units": var.units} if var.units else {}  # bands are strings: no units
     return {**units, "long_name": var.long_name, **extra}
+
+
+def axis_coords(grid) -> dict:
+    """The coordinates of the grid's axes (and of the parameters zipped or tied to them)."""
+    coords = {}
+    for axis in grid.axes:
+        vals = np.array(axis.values, dtype=object if axis.kind == "label" or
+                        isinstance(axis.values[0], str) else None)
+        coords[axis.name] = (axis.name, vals, {"units": axis.units, "long_name": axis.long_name}
+                             if axis.units else {"long_name": axis.long_name})
+        for key, vals in axis.sets.items():
+            if key != axis.name:  # zipped and tied parameters: coordinates along the axis
+                f = field_of(key)
+                coords[key] = (axis.name, np.array(vals), {"units": f.units,
+                                                           "long_name": f.long_name})
+    return coords
+
+
+def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
+    """The results Dataset of a stability sweep (``output.analysis = "stability"``): the
+    leading characteristic root's ``growth_rate`` [1/s], ``frequency`` [Hz] and
+    ``unstable_roots`` over the axes, with ``status`` and ``message``; pending points NaN."""
+    grid = sweep.grid
+    n, shape, dims = grid.size, grid.shape, grid.dims
+    status = np.full(n, PointStatus.pending, np.int8)
+    message = np.full(n, "pending", dtype=object)
+    values = np.full((len(sweep.output.summary), n), np.nan)
+    for i, r in points.items():
+        status[i], message[i] = r.status, r.message
+        if r.summary.size == values.shape[0]:  # a task that died leaves a longer NaN vector
+            values[:, i] = r.summary
+    unstable = np.where(np.isfinite(values[2]), values[2], -1).astype(np.int64)
+    data = {name: (dims, vals.reshape(shape), attrs) for name, vals, attrs in (
+        ("growth_rate", values[0], {"units": "s-1", "long_name": "growth rate of the leading "
+                                                                  "root"}),
+        ("frequency", values[1], {"units": "Hz", "long_name": "frequency of the leading root"}),
+        ("unstable_roots", unstable, {"units": "1", "long_name": "roots in Re s > 0 "
+                                      "(conjugates counted; -1 where the point failed)"}),
+        ("status", status, STATUS_ATTRS),
+        ("message", message, {"long_name": "why a point failed, or a warning"}))}
+    ds = xr.Dataset(data, coords=axis_coords(grid))
+    counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
+    ds.attrs.update(provenance_attrs())
+    ds.attrs.update({
+        "title": f"{sweep.name}: {sweep.description}".rstrip(": "),
+        "sweep_name": sweep.name, "sweep_file": sweep.path, "sweep_toml": sweep.text,
+        "sweep_sha256": sweep.sha256, "preset": sweep.preset or "", "analysis": "stability",
+        "method": "leading characteristic root of the model linearised about steady "
+                  "drilling (cpd_sweep.stability_roots, count=1; docs/model.md)",
+        "n_points": n, **{f"n_{k}": v for k, v in counts.items()}, "history": history})
+    return ds
 
 
 def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
@@ -61,6 +113,8 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
     the wall times), so a resumed sweep gives the same variables as an uninterrupted one.
     """
     grid, out, solver = sweep.grid, sweep.output, sweep.solver
+    if out.analysis == "stability":
+        return build_roots(sweep, points, history)
     n, shape, dims = grid.size, grid.shape, grid.dims
     status = np.full(n, PointStatus.pending, np.int8)
     message = np.full(n, "pending", dtype=object)
@@ -82,17 +136,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
     def grid_var(a, attrs):
         return dims, a.reshape(shape), attrs
 
-    coords = {}
-    for axis in grid.axes:
-        vals = np.array(axis.values, dtype=object if axis.kind == "label" or
-                        isinstance(axis.values[0], str) else None)
-        coords[axis.name] = (axis.name, vals, {"units": axis.units, "long_name": axis.long_name}
-                             if axis.units else {"long_name": axis.long_name})
-        for key, vals in axis.sets.items():
-            if key != axis.name:  # zipped and tied parameters: coordinates along the axis
-                f = field_of(key)
-                coords[key] = (axis.name, np.array(vals), {"units": f.units,
-                                                           "long_name": f.long_name})
+    coords = axis_coords(grid)
     window = (f"t >= {solver.t_transient} s" if sweep.continuation is None  # else relative
               else f"t >= the point's start + {solver.t_transient} s")
     data = {}

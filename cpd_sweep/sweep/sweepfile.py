@@ -2,7 +2,7 @@
 
 Tables: ``[sweep]`` (name, description, preset), ``[params]`` (overrides of the preset, SI),
 ``[axes]`` (one entry per output dimension), ``[solver]``, ``[output]`` (summary, traces,
-stride, reference), ``[compute]`` (scheduler, workers, chunk_size), an optional
+stride, reference, save_state, analysis), ``[compute]`` (scheduler, workers, chunk_size), an optional
 ``[severity]`` grading table, an optional ``[initial]`` (``from_file``, ``point``: every
 point with ``initial_state = "file"`` starts from that saved state, as a case file does) and an
 optional ``[continuation]`` (:mod:`cpd_sweep.sweep.continuation`). The
@@ -26,20 +26,25 @@ from cpd_sweep.config import (
     read_text,
 )
 from cpd_sweep.model.grading import SeverityTable, load_table
+from cpd_sweep.model.linear import STEADY_KEYS, check_steady
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.model.params import check_keys, suggest
 from cpd_sweep.model.point import check_start
+from cpd_sweep.model.root_dataset import ROOT_NAMES
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.model.state import State, read_state
 from cpd_sweep.sweep.axes import MAX_POINTS, parse_axes
 from cpd_sweep.sweep.continuation import Continuation, parse_continuation, point_solver
-from cpd_sweep.sweep.grid import Grid, validate_points
+from cpd_sweep.sweep.grid import Grid, validate_points, validate_steady
 
 TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial",
           "continuation")
 HEAD_KEYS = ("name", "description", "preset")
-OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state")
+OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis")
+ANALYSES = ("simulation", "stability")
+# tables that mean nothing to the linear analysis: refused with output.analysis = "stability"
+NOT_FOR_STABILITY = ("solver", "continuation", "initial", "severity")
 COMPUTE_KEYS = ("scheduler", "workers", "chunk_size")
 SCHEDULERS = ("distributed", "synchronous", "threads", "processes")
 TRACEABLE = TRACE_NAMES[1:]  # row 0 is time, always the coordinate
@@ -60,13 +65,16 @@ class Compute:
 class SweepOutput:
     """What goes into the results file: summary names, trace names, trace stride (steps),
     the reference point of ``rop_gain`` (axis name -> coordinate value) or None, and whether
-    the points' final states are saved (``sweep.states``)."""
+    the points' final states are saved (``sweep.states``); ``analysis``: "simulation" (each
+    point runs ``run_point``) or "stability" (each point's leading characteristic root,
+    ``model.root_dataset.leading_root``; ``summary`` is then :data:`ROOT_NAMES`)."""
 
     summary: tuple = SUMMARY_NAMES
     traces: tuple = ()
     stride: int = 10
     reference: dict | None = None
     save_state: bool = False
+    analysis: str = "simulation"
 
     @property
     def kernel_output(self) -> Output:
@@ -107,6 +115,17 @@ def check_scheduler(value, key: str = "compute.scheduler") -> None:
 
 def _parse_output(table, grid: Grid) -> SweepOutput:
     check_keys(table, OUTPUT_KEYS, "output.")
+    analysis = table.get("analysis", "simulation")
+    if analysis not in ANALYSES:
+        raise ValueError(f"output.analysis = {analysis!r}: must be one of "
+                         f"{', '.join(map(repr, ANALYSES))}")
+    if analysis == "stability":
+        for key in table:
+            if key != "analysis":
+                raise ValueError(f"output.{key}: means nothing with output.analysis = "
+                                 "\"stability\" (every point writes growth_rate, frequency "
+                                 "and unstable_roots of its leading root); remove it")
+        return SweepOutput(summary=ROOT_NAMES, analysis="stability")
     out = {}
     for key, allowed in (("summary", SUMMARY_NAMES), ("traces", TRACEABLE)):
         names = table.get(key, list(SweepOutput.summary) if key == "summary" else [])
@@ -180,6 +199,12 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
         raise ValueError("case: this is a case file (one run), not a sweep file ([sweep] and "
                          "[axes]); run it with `python -m cpd_sweep run FILE`")
     check_keys(doc, TABLES, "")
+    stability = doc.get("output", {}).get("analysis") == "stability"
+    for table in NOT_FOR_STABILITY if stability else ():
+        if table in doc:
+            raise ValueError(f"{table}: means nothing with output.analysis = \"stability\" "
+                             "(the linear analysis about steady drilling runs no time "
+                             "integration and starts from no state); remove the table")
     head = doc.get("sweep", {})
     check_keys(head, HEAD_KEYS, "sweep.")
     name = head.get("name", Path(path).stem if path else "sweep")
@@ -209,6 +234,8 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
     severity = _parse_severity(doc["severity"]) if "severity" in doc else None
     compute = _parse_compute(doc.get("compute", {}))
     validate_points(grid, preset)
+    if output.analysis == "stability":  # refused here: no point without a steady state runs
+        validate_steady(grid, preset, STEADY_KEYS, check_steady)
     continuation = None
     if "continuation" in doc:
         if doc.get("output", {}).get("save_state") is False:

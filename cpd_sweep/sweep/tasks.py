@@ -14,6 +14,7 @@ from threadpoolctl import threadpool_limits
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.point import run_point
+from cpd_sweep.model.root_dataset import ROOT_NAMES, leading_root
 from cpd_sweep.model.solver import Output, Solver, Status
 from cpd_sweep.model.stability import remember_limits
 from cpd_sweep.sweep.journal import PointRecord, PointStatus
@@ -101,8 +102,29 @@ def _point_record(index, overrides, preset, solver, output, trace_rows,
         r.final_state if keep_state and not bad else None)
 
 
-def _nan_summary():
-    return np.full(len(SUMMARY_NAMES), np.nan)
+def root_chunk(points: list, preset: str | None) -> list:
+    """The dask task of a stability sweep (``output.analysis = "stability"``): each point's
+    leading characteristic root (``model.root_dataset.leading_root``) into a record whose
+    summary is ``ROOT_NAMES`` (growth rate [1/s], frequency [Hz], unstable root count); a
+    failing point becomes a ``failed`` record, never an exception."""
+    records = []
+    with single_threaded_blas:
+        for index, overrides in points:
+            start = time.perf_counter()
+            try:
+                root = leading_root(merged_params(preset, overrides))
+                status, message = PointStatus.ok, ""
+                summary = np.array([float(root[k]) for k in ROOT_NAMES])
+            except Exception as exc:  # any failure of one point must not stop the sweep
+                status, message = PointStatus.failed, f"{type(exc).__name__}: {exc}"
+                summary = _nan_summary(len(ROOT_NAMES))
+            records.append(PointRecord(index, status, message, summary,
+                                       elapsed=time.perf_counter() - start))
+    return records
+
+
+def _nan_summary(n: int = len(SUMMARY_NAMES)):
+    return np.full(n, np.nan)
 
 
 def warm_up() -> float:
