@@ -2,8 +2,8 @@
 
 Tables: ``[sweep]`` (name, description, preset), ``[params]`` (overrides of the preset, SI),
 ``[axes]`` (one entry per output dimension), ``[solver]``, ``[output]`` (summary, traces,
-stride, reference, save_state, analysis), ``[compute]`` (scheduler, workers, chunk_size), an optional
-``[severity]`` grading table, an optional ``[initial]`` (``from_file``, ``point``: every
+stride, reference, save_state, analysis: "simulation" or "stability"), ``[compute]``
+(scheduler, workers, chunk_size), an optional ``[severity]`` grading table, an optional ``[initial]`` (``from_file``, ``point``: every
 point with ``initial_state = "file"`` starts from that saved state, as a case file does) and an
 optional ``[continuation]`` (:mod:`cpd_sweep.sweep.continuation`). The
 axes are parsed by :mod:`cpd_sweep.sweep.axes`. Every unknown key, empty axis or impossible
