@@ -281,6 +281,8 @@ def plot_any(path: str | Path, out: str | Path | None = None, window="analysis")
     with xr.open_dataset(path) as ds:
         if ds.attrs.get("analysis") == "stability":  # a stability sweep: the stability map
             from cpd_sweep.study.stability_map import plot_stability_map
+            if ds["growth_rate"].ndim != 2:
+                raise ValueError(f"a stability map needs two axes, not {ds.growth_rate.ndim}")
             return [plot_stability_map(ds.load(), plots._output_path(path, out))]
         if "direction" in ds.dims and "continuation" in ds.attrs:  # up and down: hysteresis
             from cpd_sweep.study.hysteresis import plot_hysteresis

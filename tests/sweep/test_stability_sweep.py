@@ -121,3 +121,11 @@ def test_plot_command_draws_the_stability_map(synchronous, tmp_path):
     synchronous.to_netcdf(src)
     [png] = plot_any(src)
     assert png.exists() and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_of_a_one_axis_stability_sweep_says_it_needs_two(synchronous, tmp_path):
+    from cpd_sweep.study.regime_plots import plot_any
+    src = tmp_path / "line.nc"
+    synchronous.isel(feed_velocity=0).to_netcdf(src)
+    with pytest.raises(ValueError, match="two axes"):
+        plot_any(src)
