@@ -57,7 +57,8 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         forces, then diagnostics)
     trace : (N_TRACES, n_out) float64, filled at every step ``k`` with ``step0 + k`` a multiple
         of ``stride`` (n_out may be 0); step ``k`` is at ``t = t0 + (step0 + k) dt``
-    acc : (acc_length(slow_samples(omega_impact, Fa, Ft, dt)),) float64 accumulator scratch; summary : (N_SUMMARY,) float64 output
+    acc : (acc_length(slow_samples(omega_impact, Fa, Ft, dt)),) float64 accumulator scratch
+    summary : (N_SUMMARY,) float64 output
     Window for the summaries: every step ``n_transient <= step <= n_steps`` (both ends).
     """
     n = chain.shape[1]
