@@ -179,16 +179,11 @@ def log_decrement(t, x, count=5):
     return delta / math.sqrt(4 * math.pi ** 2 + delta ** 2), (times[-1] - times[0]) / count
 
 
-@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
-@pytest.mark.parametrize("alpha, beta", [(8.0, 5e-4), (0.0, 2e-3)])
-def test_free_decay_of_the_first_modes_gives_the_modal_damping(alpha, beta, monkeypatch):
-    # the kernel integrates the drill string released from its first axial and first torsional
-    # mode shapes (bit law off, moving with the top drive): each decays as that one mode
-    p, gamma = proportional(make_params(dict(DAMPED, rayleigh_alpha=alpha,
-                                             rayleigh_beta=beta)))
-    ref = eq3_channels(p)
+def release_from_first_modes(monkeypatch, ref, amplitude):
+    """Make ``run_point`` start from the steady state plus the first undamped axial and
+    torsional mode shapes of the channels ``ref`` (``amplitude`` [m, rad] at the bit); returns
+    the unpatched initial-state builder."""
     steady = model.initial_state
-    amplitude = {"axial": 0.01, "torsional": 1.0}  # m, rad at the bit
     shapes = {name: undamped_modes(ref[name])[1][:, 0] for name in ref}
 
     def released(p, chain):
@@ -199,6 +194,19 @@ def test_free_decay_of_the_first_modes_gives_the_modal_damping(alpha, beta, monk
         return y, hist
 
     monkeypatch.setattr(model, "initial_state", released)
+    return steady
+
+
+@pytest.mark.needs_jit  # minutes in pure Python (NUMBA_DISABLE_JIT)
+@pytest.mark.parametrize("alpha, beta", [(8.0, 5e-4), (0.0, 2e-3)])
+def test_free_decay_of_the_first_modes_gives_the_modal_damping(alpha, beta, monkeypatch):
+    # the kernel integrates the drill string released from its first axial and first torsional
+    # mode shapes (bit law off, moving with the top drive): each decays as that one mode
+    p, gamma = proportional(make_params(dict(DAMPED, rayleigh_alpha=alpha,
+                                             rayleigh_beta=beta)))
+    ref = eq3_channels(p)
+    amplitude = {"axial": 0.01, "torsional": 1.0}  # m, rad at the bit
+    steady = release_from_first_modes(monkeypatch, ref, amplitude)
     r = run_point(p, Solver(dt=2e-4, t_end=25.0), Output(stride=5))
     assert r.status == Status.ok
     t = trace(r, "time")

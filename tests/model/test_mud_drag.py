@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 from conftest import pipe_section_integrals, steady_law, trace
-from test_damping import eq3_channels, kernel_jacobian, log_decrement, undamped_modes
+from test_damping import (eq3_channels, kernel_jacobian, log_decrement,
+                          release_from_first_modes, undamped_modes)
 
-from cpd_sweep.model import point as model
 from cpd_sweep.model.chain import build_chain
 from cpd_sweep.model.params import make_params
 from cpd_sweep.model.point import run_point
@@ -83,18 +83,8 @@ def test_free_decay_of_the_first_modes_gives_the_drag_decay_rate(monkeypatch):
     # carry the drag at V0, Omega0, else the bit drifts off it), each decays at exp(-delta t)
     p = uniform_bar()
     ref = eq3_channels(p, p.sections)
-    steady = model.initial_state
     amplitude = {"axial": 0.01, "torsional": 1.0}
-    shapes = {name: undamped_modes(ref[name])[1][:, 0] for name in ref}
-
-    def released(p, chain):
-        y, hist = steady(p, chain)
-        n = chain.n_nodes
-        y[:n] += amplitude["axial"] * shapes["axial"] / shapes["axial"][-1]
-        y[2 * n:3 * n] += amplitude["torsional"] * shapes["torsional"] / shapes["torsional"][-1]
-        return y, hist
-
-    monkeypatch.setattr(model, "initial_state", released)
+    steady = release_from_first_modes(monkeypatch, ref, amplitude)
     r = run_point(p, Solver(dt=2e-4, t_end=12.0), Output(stride=5))
     assert r.status == Status.ok
     t = trace(r, "time")

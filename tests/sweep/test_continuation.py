@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from test_sweep_files import edit
+from test_sweep_resume import kill_mid_run
 
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.metrics import SUMMARY_NAMES
@@ -275,27 +276,15 @@ KILL = edit(edit(edit(CONT, "element_length = 200.0", "element_length = 50.0"),
 
 
 def test_a_killed_continuation_sweep_resumes_to_the_uninterrupted_result(tmp_path):
-    import os
-    import signal
     import subprocess
     import sys
-    import time
 
     from cpd_sweep.sweep.store import read_journal
     f, out = tmp_path / "kill.toml", tmp_path / "kill.nc"
     f.write_text(KILL)
     jpath = journal_path(out)
     cmd = [sys.executable, "-m", "cpd_sweep", str(f), "-o", str(out), "-q"]
-    proc = subprocess.Popen(cmd + ["--scheduler", "synchronous", "--chunk-size", "1"],
-                            cwd=tmp_path, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline and proc.poll() is None:
-        if jpath.exists() and len(read_journal(jpath)[2]) >= 20:
-            break
-        time.sleep(0.01)
-    assert proc.poll() is None, f"finished before it could be killed: {proc.stderr.read()}"
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    kill_mid_run(cmd + ["--scheduler", "synchronous", "--chunk-size", "1"], jpath, tmp_path)
     on_disk = read_journal(jpath)[2]
     assert 20 <= len(on_disk) < 400 and all(r.state is not None for r in on_disk.values())
     proc = subprocess.run(cmd + ["--resume", "--scheduler", "threads", "--chunk-size", "3"],

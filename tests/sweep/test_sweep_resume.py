@@ -46,21 +46,26 @@ def sweep_cli(*args, cwd):
     return [sys.executable, "-m", "cpd_sweep", *map(str, args)]
 
 
+def kill_mid_run(cmd, jpath, cwd, records=20):
+    """Start the sweep command ``cmd`` and SIGKILL it once its journal ``jpath`` holds
+    ``records`` points: the driver, mid-run (no handler, no flush, no cleanup)."""
+    proc = subprocess.Popen(cmd, cwd=cwd, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and proc.poll() is None:
+        if jpath.exists() and len(read_journal(jpath)[2]) >= records:
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, f"finished before it could be killed: {proc.stderr.read()}"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
 def test_killed_sweep_resumes_to_the_same_file_without_recomputing(tmp_path):
     f, out = tmp_path / "kill.toml", tmp_path / "kill.nc"
     f.write_text(KILL)
     jpath = journal_path(out)
-    proc = subprocess.Popen(sweep_cli(f, "-o", out, "--scheduler", "synchronous",
-                                      "--chunk-size", "1", "-q", cwd=tmp_path),
-                            cwd=tmp_path, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline and proc.poll() is None:
-        if jpath.exists() and len(read_journal(jpath)[2]) >= 20:
-            break
-        time.sleep(0.01)
-    assert proc.poll() is None, f"finished before it could be killed: {proc.stderr.read()}"
-    os.kill(proc.pid, signal.SIGKILL)  # the driver, mid-run: no handler, no flush, no cleanup
-    proc.wait()
+    kill_mid_run(sweep_cli(f, "-o", out, "--scheduler", "synchronous", "--chunk-size", "1",
+                           "-q", cwd=tmp_path), jpath, tmp_path)
     assert not out.exists()
     on_disk = len(read_journal(jpath)[2])
     assert 20 <= on_disk < 400
