@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from cpd_sweep.study.plots import _fit_labels, _point_tag, display_units, label
+from cpd_sweep.study.figure_style import (FAILED_LABEL, FAILED_STYLE, coincide, display_units,
+                                          fit_labels, label, letter_panels, mark_failed,
+                                          point_tag, pyplot, symbol)
 
 # (variable, label, scale to display units): S1 is the paper's index, the stuck share says
 # whether the bit still sticks at all, the peak speed how violent the slip is
@@ -18,9 +20,6 @@ PANELS = (("S1", "S1 [-]", 1.0), ("stick_fraction", "time stuck [%]", 100.0),
           ("bit_speed_max_rpm", "peak bit speed [rpm]", 1.0))
 STYLES = {"up": dict(ls="-", marker="^", label="going up"),
           "down": dict(ls="--", marker="v", mfc="none", label="coming down")}
-# branches closer than this share of the panel's height (0 to the largest value) are said to
-# coincide (the markers of one then hide the other's)
-COINCIDE = 0.01
 
 
 def continued_axis(ds: xr.Dataset) -> str:
@@ -42,18 +41,18 @@ def _axis_label(ds: xr.Dataset, axis: str) -> tuple[str, float]:
 
 
 def _curves_coincide(up: np.ndarray, down: np.ndarray) -> bool:
+    """Branches closer than 1 % of the panel's largest value (the markers of one then hide
+    the other's)."""
     both = np.concatenate([up, down])
     both = both[np.isfinite(both)]
-    if both.size == 0:
-        return False
-    return bool(np.nanmax(np.abs(up - down)) <= COINCIDE * np.abs(both).max())
+    return bool(both.size) and coincide(up, down, float(np.abs(both).max()))
 
 
 def plot_hysteresis(ds: xr.Dataset, panels=PANELS):
     """Figure with one panel per summary in ``panels`` (those in ``ds``), each with the up and
     down branches along the continued axis; further dimensions (e.g. a second amplitude) get
     one colour per value. Returns the matplotlib Figure."""
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     axis = continued_axis(ds)
     if "direction" not in ds.dims:
@@ -67,13 +66,14 @@ def plot_hysteresis(ds: xr.Dataset, panels=PANELS):
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.6),
                              squeeze=False, constrained_layout=True)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    failed = 0
     for ax, (name, ylabel, scale) in zip(axes[0], panels):
         notes = []
         for k in range(stacked.sizes["_line"]):
             line = stacked[name].isel(_line=k)
             suffix = ""
             if others:
-                suffix = ", " + ", ".join(_point_tag(ds, d, stacked[d].values[k])
+                suffix = ", " + ", ".join(point_tag(ds, d, stacked[d].values[k])
                                           for d in others)
             values = {}
             for direction in ("up", "down"):
@@ -81,6 +81,7 @@ def plot_hysteresis(ds: xr.Dataset, panels=PANELS):
                 values[direction] = y
                 style = dict(STYLES[direction], label=STYLES[direction]["label"] + suffix)
                 ax.plot(x, y, color=colours[k % len(colours)], ms=6, **style)
+                failed += mark_failed(ax, x, y, label=None)
             if _curves_coincide(values["up"], values["down"]):
                 notes.append("branches coincide" + suffix)
         # every panel's quantity is >= 0: from 0, as a zoom would inflate small differences
@@ -91,11 +92,14 @@ def plot_hysteresis(ds: xr.Dataset, panels=PANELS):
         if notes:
             ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=8,
                     va="bottom", color="0.3")
+    if failed:
+        axes[0][0].plot([], [], label=FAILED_LABEL, **FAILED_STYLE)
     axes[0][0].legend(fontsize=8, loc="lower right")
+    letter_panels(axes[0])
     fig.suptitle(f"{ds.attrs.get('sweep_name', 'continuation')}: up and down along "
-                 f"{axis} (each point starts from the previous point's final state)",
-                 fontsize=10)
-    _fit_labels(fig)
+                 f"{symbol(ds, axis)} (each point starts from the previous point's final "
+                 "state)", fontsize=10)
+    fit_labels(fig)
     return fig
 
 

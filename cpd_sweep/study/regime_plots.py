@@ -9,16 +9,17 @@ speed before and after t_on, t_on and the ramp marked).
 """
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from cpd_sweep.numerics.accumulate import RAD_S_TO_RPM
 from cpd_sweep.study import plots
+from cpd_sweep.study.figure_style import (BAND_NOTE, figure_title, fit_labels, letter_panels,
+                                          output_path, pyplot, save)
 from cpd_sweep.study.regime import (NO_STICK, STICK_SLIP, UNKNOWN, classify, cure_times,
                                     majority, start_dim, sticks, switch_on_time, window_text)
+from cpd_sweep.study.switch_on_plot import plot_switch_on
 
 FA, FT = "axial_impact_amplitude", "torsional_impact_amplitude"
 # Categorical colours (colour-blind safe, Okabe-Ito); regimes not listed take the next free
@@ -27,6 +28,7 @@ REGIME_COLOURS = {NO_STICK: "#009E73", "steady": "#009E73", "torsional oscillati
                   STICK_SLIP: "#D55E00", UNKNOWN: "#BBBBBB"}
 FALLBACK = ("#56B4E9", "#CC79A7", "#E69F00", "#0072B2", "#000000")
 HATCH = "///"
+UNKNOWN_LABEL = "unknown (failed or non-finite point)"
 
 
 def _colours(names) -> dict:
@@ -45,7 +47,7 @@ def _grid_axes(ax, ds: xr.Dataset):
     ax.set_xlim(-0.5, fa.size - 0.5)
     ax.set_ylim(-0.5, ft.size - 0.5)
     ax.set_xlabel("axial impact amplitude Fa [kN]")
-    ax.set_ylabel("torsional impact\namplitude Ft [kN m]")
+    ax.set_ylabel("torsional impact amplitude Ft [kN m]")
     return fa, ft
 
 
@@ -87,7 +89,7 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
     disagree, and the fraction of starts that stick written in the cell. Without one (a
     single start, e.g. the cure map): the regime's colour with S1, and, for a switch-on run
     with the bit speed trace, how long after t_on the last stick came. Returns the figure."""
-    plt = plots._pyplot()
+    plt = pyplot()
     from matplotlib.patches import Patch
     starts = starts or start_dim(ds)
     names = classify(ds)
@@ -125,6 +127,9 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
                 stripes = colours[_other(per_start[i, j], cls)] if mixed else None
                 _cell(ax, i, j, colours[cls], text, stripes)
                 continue
+            if cls == UNKNOWN:
+                _cell(ax, i, j, colours[cls], "failed or\nnon-finite")
+                continue
             text = f"S1 {float(s1.values[i, j]):.2f}"
             if band is not None:  # a no-stick cell can still oscillate severely
                 text += f" ({band.values[i, j]})"
@@ -136,7 +141,8 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
                          "\nno stick\nafter t_on" if c == 0 else
                          f"\nlast stick\nt_on+{c:.0f} s" if np.isfinite(c) else "")
             _cell(ax, i, j, colours[cls], text)
-    handles = [Patch(facecolor=colours[c], label=c) for c in colours if c in shown]
+    handles = [Patch(facecolor=colours[c], label=UNKNOWN_LABEL if c == UNKNOWN else c)
+               for c in colours if c in shown]
     if starts is not None:
         n = ds.sizes[starts]
         handles.append(Patch(facecolor="white", edgecolor="black", hatch=HATCH,
@@ -146,9 +152,10 @@ def plot_regime_map(ds: xr.Dataset, starts: str | None = None):
         what = "regime in the window" + (f", CPD on at t_on = {t_on:g} s" if t_on else "")
     fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 3),
                fontsize="small", frameon=False)
-    ax.set_title(f"{ds.attrs.get('title', '')}\n{what}; {window_text(ds)}".strip(),
+    note = f"\n({BAND_NOTE})" if starts is None and band is not None else ""
+    ax.set_title(f"{figure_title(ds)}\n{what}; {window_text(ds)}{note}".strip(),
                  fontsize="small", wrap=True)
-    plots._fit_labels(fig)
+    fit_labels(fig)
     return fig
 
 
@@ -156,7 +163,7 @@ def plot_cost(ds: xr.Dataset):
     """What a cure costs and what it buys: Sa [g], the bit's off-bottom (bounce) and stuck
     shares [%] per (Fa, Ft) cell, each cell shaded by its value and labelled with it (one
     panel each, those the file has). Returns the figure."""
-    plt = plots._pyplot()
+    plt = pyplot()
     panels = [(n, f, t) for n, f, t in (("Sa", 1.0, "Sa, RMS bit axial acceleration [g]"),
                                         ("bounce_fraction", 100.0, "bit off bottom [% of time]"),
                                         ("stick_fraction", 100.0, "bit stuck [% of time]"))
@@ -171,95 +178,14 @@ def plot_cost(ds: xr.Dataset):
                   aspect="auto")
         for i in range(values.shape[0]):
             for j in range(values.shape[1]):
-                ax.text(i, j, f"{values[i, j]:.2g}", ha="center", va="center", fontsize=8)
+                v = values[i, j]
+                ax.text(i, j, f"{v:.2g}" if np.isfinite(v) else "failed", ha="center",
+                        va="center", fontsize=8, color="black" if np.isfinite(v) else "#CC0000")
         ax.set_title(title, fontsize="medium")
-    fig.suptitle(f"{ds.attrs.get('title', '')}\nwhat it costs, {window_text(ds)}",
-                 fontsize="medium")
-    plots._fit_labels(fig)
+    letter_panels(axes[0])
+    fig.suptitle(f"{figure_title(ds)}\nwhat it costs, {window_text(ds)}", fontsize="medium")
+    fit_labels(fig)
     return fig
-
-
-def default_points(ds: xr.Dataset) -> list[dict]:
-    """Points to show in the switch-on transient: no impact, the paper's CPD (5 kN, 1 kN m) if
-    swept, and the largest Fa at the largest Ft."""
-    fa, ft = ds[FA].values, ds[FT].values
-    chosen = [{FA: fa.min(), FT: ft.min()}]
-    if 5e3 in fa and 1e3 in ft:
-        chosen.append({FA: 5e3, FT: 1e3})
-    chosen.append({FA: fa.max(), FT: ft.max()})
-    out = []
-    for c in chosen:
-        if c not in out:
-            out.append(c)
-    return out
-
-
-def plot_switch_on(ds: xr.Dataset, points: list[dict] | None = None, before: float = 20.0,
-                   after: float = 40.0, t_on: float | None = None):
-    """The bit rotary speed [rpm], one row per point (``points``: dicts of coordinate values;
-    default :func:`default_points`): on the left from ``before`` s before t_on to ``after`` s
-    after it, t_on and the ramp marked; on the right the summaries' window, the state the
-    summaries describe. The top drive's mean speed without impact and 0 rpm dashed. Returns
-    the figure."""
-    plt = plots._pyplot()
-    t_on = switch_on_time(ds) if t_on is None else t_on
-    if t_on is None or "bit_rotary_speed" not in ds:
-        raise ValueError("plot_switch_on needs a bit_rotary_speed trace and an "
-                         "impact_start_time > 0")
-    points = points or default_points(ds)
-    ramp = 0.0
-    if "sweep_toml" in ds.attrs:
-        ramp = tomllib.loads(ds.attrs["sweep_toml"]).get("params", {}).get("impact_ramp_time", 0)
-    trace = ds["bit_rotary_speed"]
-    t_end = float(trace["time"].values[-1])
-    start = float(ds["S1"].attrs.get("window", "t >= nan").split()[-2])
-    start = start if np.isfinite(start) else t_end - 30.0
-    cure = cure_times(trace, t_on)
-    omega0 = float(ds["bit_speed_mean_rpm"].sel({FA: 0.0, FT: 0.0}).median()) \
-        if "bit_speed_mean_rpm" in ds and 0.0 in ds[FA] and 0.0 in ds[FT] else None
-    fig, axes = plt.subplots(len(points), 2, figsize=(11, 1.9 * len(points) + 1.2), sharey=True,
-                             layout="constrained", squeeze=False, width_ratios=(2, 1))
-    spans = ((t_on - before, t_on + after), (start, t_end))
-    for row, point in zip(axes, points):
-        line = trace.sel(point)
-        for col, (ax, (a, b)) in enumerate(zip(row, spans)):
-            part = line.sel(time=slice(a, b))
-            ax.plot(part["time"], part.values * RAD_S_TO_RPM, lw=0.7, color="#0072B2")
-            ax.axhline(0.0, color="black", lw=0.6, ls=":")
-            if omega0 is not None:
-                ax.axhline(omega0, color="grey", lw=0.6, ls="--")
-            if col == 0:
-                ax.axvspan(t_on, t_on + ramp, color="#E69F00", alpha=0.3, lw=0)
-                ax.axvline(t_on, color="#D55E00", lw=1.2)
-        c = float(cure.sel(point))
-        fate = ("still sticks at the end" if np.isinf(c) else "never sticks after t_on"
-                if c == 0 else f"last stick at t_on + {c:.1f} s")
-        tag = f"Fa {point[FA] / 1e3:g} kN, Ft {point[FT] / 1e3:g} kN m"
-        row[0].set_title(f"{tag}: {fate}", fontsize="small", loc="left")
-        stuck = (f", stuck {100 * float(ds['stick_fraction'].sel(point)):.0f} %"
-                 if "stick_fraction" in ds else "")
-        row[1].set_title(f"S1 {float(ds['S1'].sel(point)):.2f}{stuck}", fontsize="small",
-                         loc="left")
-        row[0].set_ylabel("bit speed [rpm]")
-    axes[-1, 0].set_xlabel("time [s], around the switch-on")
-    axes[-1, 1].set_xlabel(f"time [s], {window_text(ds)}")
-    axes[0, 0].annotate("CPD on", (t_on + ramp, 0.97), xycoords=("data", "axes fraction"),
-                        xytext=(4, 0), textcoords="offset points", va="top", color="#D55E00",
-                        fontsize="small", bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
-    dashed = "; dashed: mean bit speed without impact" if omega0 is not None else ""
-    fig.suptitle(f"{ds.attrs.get('title', '')}\nCPD switched on at t_on = {t_on:g} s (red; "
-                 f"ramp {ramp:g} s, shaded){dashed}", fontsize="medium")
-    plots._fit_labels(fig)
-    return fig
-
-
-def _save(fig, out: Path) -> Path:
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=120)
-    finally:
-        plots._pyplot().close(fig)
-    return out
 
 
 def is_regime_file(ds: xr.Dataset) -> bool:
@@ -283,19 +209,19 @@ def plot_any(path: str | Path, out: str | Path | None = None, window="analysis")
             from cpd_sweep.study.stability_map import plot_stability_map
             if ds["growth_rate"].ndim != 2:
                 raise ValueError(f"a stability map needs two axes, not {ds.growth_rate.ndim}")
-            return [plot_stability_map(ds.load(), plots._output_path(path, out))]
+            return [plot_stability_map(ds.load(), output_path(path, out))]
         if "direction" in ds.dims and "continuation" in ds.attrs:  # up and down: hysteresis
             from cpd_sweep.study.hysteresis import plot_hysteresis
-            return [_save(plot_hysteresis(ds.load()), plots._output_path(path, out))]
+            return [save(plot_hysteresis(ds.load()), output_path(path, out))]
         if not is_regime_file(ds):
             return [plots.plot_file(path, out, window)]
         ds = ds.load()
-    target = plots._output_path(path, out)
-    written = [_save(plot_regime_map(ds), target)]
+    target = output_path(path, out)
+    written = [save(plot_regime_map(ds), target)]
     if start_dim(ds) is not None:
         return written
-    written.append(_save(plot_cost(ds), target.with_name(target.stem + "_cost.png")))
+    written.append(save(plot_cost(ds), target.with_name(target.stem + "_cost.png")))
     if _traced(ds, switch_on_time(ds)):
-        written.append(_save(plot_switch_on(ds),
+        written.append(save(plot_switch_on(ds),
                              target.with_name(target.stem + "_switch_on.png")))
     return written

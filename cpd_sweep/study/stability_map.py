@@ -3,10 +3,12 @@ parameters (``cpd_sweep.stability_roots`` at every point, in this process), and 
 (colour = growth rate, the zero contour drawn, frequency contours optional), as in the
 axial-torsional stability maps of Richard, Germay and Detournay.
 
-``matplotlib`` is imported only by :func:`plot_stability_map` (Agg backend).
+``matplotlib`` is imported only by :func:`plot_stability_map` (Agg backend, through
+:func:`cpd_sweep.study.figure_style.pyplot`).
 """
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +17,8 @@ import xarray as xr
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.params import FIELDS
 from cpd_sweep.model.root_dataset import stability_roots
+from cpd_sweep.study.figure_style import (FAILED_LABEL, FAILED_STYLE, display_units, label,
+                                          pyplot, save)
 
 UNITS = {"rotary_speed_rpm": "rpm"}
 
@@ -52,42 +56,91 @@ def stability_map(x: tuple[str, list], y: tuple[str, list], preset: str | None =
                                                                "drilling"})
 
 
-def _label(da) -> str:
-    return f"{da.attrs.get('long_name', da.name)} [{da.attrs.get('units', '')}]"
+def operating_point(ds: xr.Dataset) -> dict:
+    """The values of the map's two axis keys at the sweep's base point (its preset and
+    ``[params]``, from the ``preset`` and ``sweep_toml`` attributes), in the axes' units; {}
+    if the file does not say."""
+    try:
+        values = tomllib.loads(ds.attrs.get("sweep_toml", "")).get("params", {})
+        params = merged_params(ds.attrs.get("preset") or None, values)
+    except (ValueError, tomllib.TOMLDecodeError):
+        return {}
+    out = {}
+    for key in ds["growth_rate"].dims:
+        if key == "rotary_speed_rpm":
+            out[key] = params.rotary_speed * 30.0 / np.pi
+        elif hasattr(params, key):
+            out[key] = float(getattr(params, key))
+    return out
 
 
 def plot_stability_map(ds: xr.Dataset, path: str | Path, frequency_contours: bool = False,
                        title: str | None = None) -> Path:
-    """Draw ``ds`` (from :func:`stability_map`) to ``path`` (PNG, PDF, ...): growth rate in a
-    diverging colour scale centred on 0 (blue stable, red unstable, each side on its own
-    scale), the stability boundary (growth rate 0) as a black line, optionally the leading
-    root's frequency contours [Hz] (crowded where the leading root changes mode)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import TwoSlopeNorm
+    """Draw :func:`stability_figure` of ``ds`` to ``path`` (PNG, PDF, ...); returns it."""
+    path = Path(path)
+    save(stability_figure(ds, frequency_contours, title), path, dpi=110)
+    return path
+
+
+def stability_figure(ds: xr.Dataset, frequency_contours: bool = False,
+                     title: str | None = None):
+    """The map of ``ds`` (from :func:`stability_map` or a stability sweep): growth rate
+    [1/s] on a diverging scale centred on 0 and symmetric (the same colour depth for the same
+    rate either side; logarithmic beyond 1 % of the largest rate, so that small rates stay
+    pale), a white dot on each stable point, the stability boundary (growth rate 0) as a
+    black line, the operating point (:func:`operating_point`) as a star, failed or non-finite
+    points as red crosses, optionally the leading root's frequency contours [Hz]. Returns the
+    figure."""
+    from matplotlib.colors import SymLogNorm
+    from matplotlib.lines import Line2D
+    plt = pyplot()
     growth = ds["growth_rate"]
     yk, xk = growth.dims
-    xv, yv, g = ds[xk].values, ds[yk].values, growth.values
-    # each side of 0 on its own scale: stable decay rates are often 100x smaller than growth
-    span = float(np.nanmax(np.abs(g))) or 1.0
-    low = min(float(np.nanmin(g)), -1e-3 * span)
-    high = max(float(np.nanmax(g)), 1e-3 * span)
-    fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
+    (fx, ux), (fy, uy) = (display_units(ds[k].attrs.get("units", ""), ds[k].values)
+                          for k in (xk, yk))
+    xv, yv, g = ds[xk].values * fx, ds[yk].values * fy, growth.values
+    finite = np.isfinite(g)
+    span = float(np.max(np.abs(g[finite]))) if finite.any() else 1.0
+    span = span or 1.0
+    fig, ax = plt.subplots(figsize=(7.0, 5.0), layout="constrained")
     mesh = ax.pcolormesh(xv, yv, g, cmap="RdBu_r", shading="auto",
-                         norm=TwoSlopeNorm(0.0, low, high))
+                         norm=SymLogNorm(span / 100.0, vmin=-span, vmax=span, base=10))
     fig.colorbar(mesh, ax=ax, label="growth rate of the leading root [1/s]")
-    if g.min() < 0.0 < g.max() and min(g.shape) > 1:
+    handles = []
+    gx, gy = np.meshgrid(xv, yv)
+    stable = finite & (np.where(finite, g, 0.0) < 0.0)
+    if stable.any():  # the sign at a glance: small decay rates are pale by design
+        look = dict(marker="o", ms=4, mfc="white", mec="black", mew=0.6, ls="none", zorder=4)
+        ax.plot(gx[stable], gy[stable], **look)
+        handles.append(Line2D([], [], label="stable point (growth rate < 0)", **look))
+    if finite.any() and g[finite].min() < 0.0 < g[finite].max() and min(g.shape) > 1:
         ax.contour(xv, yv, g, levels=[0.0], colors="k", linewidths=2.0)
+        handles.append(Line2D([], [], color="k", lw=2, label="stability boundary"))
     if frequency_contours and min(g.shape) > 1:
         lines = ax.contour(xv, yv, ds["frequency"].values, colors="0.3", linewidths=0.7,
                            linestyles="--", levels=6)
         ax.clabel(lines, fmt="%.3g Hz", fontsize=7)
-    ax.set_xlabel(_label(ds[xk]))
-    ax.set_ylabel(_label(ds[yk]))
-    ax.set_title(title or f"steady drilling {ds.attrs.get('preset', '')}: black line = "
-                          "stability boundary", fontsize=10)
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    bad = ~finite
+    if "status" in ds:
+        bad |= ds["status"].transpose(yk, xk).values != 0
+    if bad.any():
+        ax.plot(gx[bad], gy[bad], **dict(FAILED_STYLE, label=FAILED_LABEL))
+        handles.append(Line2D([], [], **dict(FAILED_STYLE, label=FAILED_LABEL)))
+    point = operating_point(ds)
+    if xk in point and yk in point:
+        px, py = point[xk] * fx, point[yk] * fy
+        inside = xv.min() <= px <= xv.max() and yv.min() <= py <= yv.max()
+        text = (f"operating point ({ds.attrs.get('preset') or 'defaults'}): "
+                f"{px:.4g} {ux}, {py:.4g} {uy}" + ("" if inside else ", outside the map"))
+        if inside:
+            ax.plot(px, py, marker="*", ms=16, color="gold", mec="black", ls="none")
+        handles.append(Line2D([], [], marker="*", ms=12, color="gold", mec="black", ls="none",
+                              label=text))
+    ax.set_xlabel(label(ds[xk], xk, ux))
+    ax.set_ylabel(label(ds[yk], yk, uy))
+    if handles:
+        fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize="small",
+                   frameon=False)
+    ax.set_title(title or f"leading root of steady drilling, preset "
+                          f"{ds.attrs.get('preset') or 'defaults'}", fontsize=10)
+    return fig

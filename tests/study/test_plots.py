@@ -1,18 +1,17 @@
-"""Figures: parameter studies and traces render to PNG with unit-bearing labels in display
-units (rpm, rev, MPa, kN), every panel the file holds, and no label outside the figure."""
-import re
-
+"""Figures of the parameter studies (study/plots.py) and plot_file: legends in symbols and
+units, panel letters, the severity bands said to be a reconstruction, coinciding curves told
+apart, failed points marked, every label on one line inside the figure; files render to PNG.
+The trace figures: test_trace_plots.py."""
 import numpy as np
 import pytest
 import xarray as xr
 
 pytest.importorskip("matplotlib")
+from figure_checks import assert_nothing_clipped, ylabel  # noqa: E402
 from shipped_sweeps import run_shortened  # noqa: E402
 
-from cpd_sweep.study.plots import plot_file, plot_study, plot_traces  # noqa: E402
-
-ALL_TRACES = ["bit_axial_velocity", "bit_rotary_speed", "bit_axial_displacement", "bit_angle",
-              "weight_on_bit", "torque_on_bit"]
+from cpd_sweep.study.figure_style import BAND_NOTE, FAILED_LABEL  # noqa: E402
+from cpd_sweep.study.plots import plot_file, plot_study  # noqa: E402
 
 
 def study():
@@ -31,57 +30,66 @@ def study():
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """Small real result files: fig07_08 with every plotted trace, fig05 (speeds, forces of one
-    point) and the fig14 rock-strength study."""
+    """Small real result files: fig05 (speeds, forces of one point) and the fig14
+    rock-strength study."""
     d = tmp_path_factory.mktemp("results")
-    return {"fig07_08": run_shortened("fig07_08", d / "fig07_08.nc", 0.5, 0.25, ALL_TRACES),
-            "fig05": run_shortened("fig05", d / "fig05.nc", 0.5, 0.25),
+    return {"fig05": run_shortened("fig05", d / "fig05.nc", 0.5, 0.25),
             "fig14": run_shortened("fig14", d / "fig14.nc", 0.5, 0.25)}
-
-
-def ylabel(ax) -> str:
-    return ax.get_ylabel().replace("\n", " ")
-
-
-def panels(fig, pattern: str):
-    return [ax for ax in fig.axes if re.search(pattern, ylabel(ax))]
-
-
-def assert_nothing_clipped(fig):
-    """Every axis label, title and the suptitle lie inside the figure, and no two y-labels
-    (nor a y-label and the suptitle) overlap."""
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    page = fig.bbox
-    texts = [t for ax in fig.axes for t in (ax.xaxis.label, ax.yaxis.label, ax.title)
-             if t.get_text()] + [fig._suptitle]
-    for text in texts:
-        box = text.get_window_extent(renderer)
-        assert box.x0 >= page.x0 - 1 and box.x1 <= page.x1 + 1, text.get_text()
-        assert box.y0 >= page.y0 - 1 and box.y1 <= page.y1 + 1, text.get_text()
-    boxes = [ax.yaxis.label.get_window_extent(renderer) for ax in fig.axes
-             if ax.get_ylabel()] + [fig._suptitle.get_window_extent(renderer)]
-    for i, a in enumerate(boxes):
-        for b in boxes[i + 1:]:
-            assert not a.overlaps(b), (a, b)
 
 
 def test_study_labels_carry_units():
     fig = plot_study(study())
     assert fig.axes[0].get_xlabel() == "axial impact load amplitude Fa [kN]"  # N -> kN
     assert list(fig.axes[0].lines[0].get_xdata()) == [0.0, 5.0, 10.0]
-    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == [
-        "torsional_impact_amplitude = 0 kN m", "torsional_impact_amplitude = 1 kN m"]
+    for ax in fig.axes:  # symbols and units, not parameter names
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == ["Ft = 0 kN m",
+                                                                      "Ft = 1 kN m"]
     assert len(fig.axes[0].lines) == 2
     assert ylabel(fig.axes[0]) == "Sa, RMS bit axial acceleration [g]"
     assert ylabel(fig.axes[1]).startswith("S1, ")
+    assert "\n" not in fig.axes[1].get_ylabel()  # one line
     assert_nothing_clipped(fig)
 
 
-def test_small_forces_stay_in_newton():
+def test_study_panels_lettered_bands_noted_title_once():
+    fig = plot_study(study().assign_attrs(title="fig11: Fig. 11: amplitudes"))
+    assert [ax.get_title(loc="left") for ax in fig.axes] == ["(a)", "(b)"]
+    assert fig.legends[0].get_title().get_text() == BAND_NOTE
+    assert "reconstruction" in BAND_NOTE
+    assert fig._suptitle.get_text() == "Fig. 11: amplitudes"
+
+
+def test_curves_that_coincide_are_told_apart_and_said_to_coincide():
+    ds = study()
+    ds["Sa"][:] = np.array([[0.4, 0.4], [0.5, 0.5], [0.6, 0.6]])  # Ft changes nothing in Sa
+    fig = plot_study(ds)
+    sa, s1 = fig.axes
+    looks = {(line.get_marker(), line.get_linestyle()) for line in sa.lines}
+    assert len(looks) == 2  # each curve its own marker and line style
+    assert [t.get_text() for t in sa.texts] == ["curves coincide"]
+    assert not s1.texts  # S1 = 0.8 Sa of the original: apart
+
+
+def test_failed_and_non_finite_points_are_marked():
+    ds = study()
+    ds["Sa"][1, 0] = np.nan  # non-finite at Fa 5 kN, Ft 0
+    ds["S1"][1, 0] = np.nan
+    ds["status"] = (ds["Sa"].dims, np.array([[0, 0], [1, 0], [0, 2]], dtype=np.int8))
+    fig = plot_study(ds)
+    for ax in fig.axes:
+        marks = [line for line in ax.lines if line.get_marker() == "X"]
+        assert sorted(x for m in marks for x in m.get_xdata()) == [5.0, 10.0]
+    assert FAILED_LABEL in [t.get_text() for t in fig.legends[0].get_texts()]
+    clean = plot_study(study())
+    assert not [line for ax in clean.axes for line in ax.lines if line.get_marker() == "X"]
+
+
+def test_small_forces_are_kilonewton_too():
     fa = ("axial_impact_amplitude", [0.0, 250.0, 500.0], {"units": "N", "long_name": "Fa"})
     ds = study().assign_coords(axial_impact_amplitude=fa)
-    assert plot_study(ds).axes[0].get_xlabel() == "Fa [N]"
+    fig = plot_study(ds)
+    assert fig.axes[0].get_xlabel() == "Fa [kN]"  # the same unit in every figure
+    assert list(fig.axes[0].lines[0].get_xdata()) == [0.0, 0.25, 0.5]
 
 
 def test_rock_strength_study_in_mpa(results):
@@ -89,58 +97,11 @@ def test_rock_strength_study_in_mpa(results):
     with xr.open_dataset(results["fig14"]) as ds:
         fig = plot_study(ds)
     for ax in fig.axes:
-        assert ax.get_xlabel() == "rock intrinsic specific energy epsilon [MPa]"
+        assert ax.get_xlabel() == "rock intrinsic specific energy ε [MPa]"
         assert ax.lines[0].get_xdata() == pytest.approx([100, 110, 120, 130, 140])
         assert ax.xaxis.get_major_formatter().get_offset() == ""  # drawn by _fit_labels
-        assert [t.get_text() for t in ax.get_legend().get_texts()] == ["mode = none",
-                                                                      "mode = cpd"]
-    assert_nothing_clipped(fig)
-
-
-def test_traces_show_every_panel_with_units(results):
-    with xr.open_dataset(results["fig07_08"]) as ds:
-        fig = plot_traces(ds)
-        speed_rpm = ds["bit_rotary_speed"].sel(mode="cpd").values * 60 / (2 * np.pi)
-        u = ds["bit_axial_displacement"].values
-        turns = ds["bit_angle"].values / (2 * np.pi)
-        wob, tob = (float(abs(ds[n]).max()) for n in ("weight_on_bit", "torque_on_bit"))
-    assert wob >= 1e3 > tob  # soft rock: kN, but the torque stays below 1 kN m
-    labels = [ylabel(ax) for ax in fig.axes if ax.get_ylabel()]
-    assert labels == ["bit rotary speed [rpm]",
-                      "bit axial velocity (positive downward) [m s-1]",
-                      "bit axial displacement (positive downward), since t = 0 s [m]",
-                      "bit angle, since t = 0 s [rev]",
-                      "weight on bit (bit-rock axial force) [kN]",
-                      "torque on bit (bit-rock torque) [N m]"]
-    assert [ax.get_title() for ax in fig.axes if ax.get_title()] == ["mode = none", "mode = cpd"]
-    # speeds and forces: one column per mode (shared y); displacements: one axis, both modes
-    assert len(fig.axes) == 4 * 2 + 2
-    speed = panels(fig, r"^bit rotary speed")[0]
-    cpd_speed = [ax for ax in fig.axes if ax.get_shared_y_axes().joined(ax, speed)
-                 and ax is not speed][0]
-    assert cpd_speed.lines[0].get_ydata() == pytest.approx(speed_rpm, rel=1e-6)
-    (disp,) = panels(fig, r"^bit axial displacement")
-    assert [line.get_label() for line in disp.lines] == ["mode = none", "mode = cpd"]
-    assert disp.lines[1].get_ydata() == pytest.approx(u[1] - u[1, 0], abs=1e-9)
-    (angle,) = panels(fig, r"^bit angle")
-    assert angle.lines[0].get_ydata() == pytest.approx(turns[0] - turns[0, 0], abs=1e-6)
-    assert len(angle.lines) == 2
-    assert_nothing_clipped(fig)
-
-
-def test_trace_forces_in_kilonewton(results):
-    with xr.open_dataset(results["fig05"]) as ds:
-        fig = plot_traces(ds)
-        wob = ds["weight_on_bit"].values.ravel()
-        tob = ds["torque_on_bit"].values.ravel()
-    assert wob.max() >= 1e3 and tob.max() >= 1e3  # the kN rule applies to this file
-    labels = [ylabel(ax) for ax in fig.axes]
-    assert labels == ["bit rotary speed [rpm]", "bit axial velocity (positive downward) [m s-1]",
-                      "weight on bit (bit-rock axial force) [kN]",
-                      "torque on bit (bit-rock torque) [kN m]"]  # no displacements stored
-    assert panels(fig, r"\[kN\]$")[0].lines[0].get_ydata() == pytest.approx(wob / 1e3, rel=1e-6)
-    assert panels(fig, r"\[kN m\]$")[0].lines[0].get_ydata() == pytest.approx(tob / 1e3,
-                                                                             rel=1e-6)
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == [
+            "non-impact drilling", "CPD (Fa = 5 kN, Ft = 1 kN m, f = 20 Hz)"]
     assert_nothing_clipped(fig)
 
 
@@ -149,21 +110,6 @@ def test_files_render_to_png(tmp_path):
     png = plot_file(tmp_path / "s.nc")
     assert png == tmp_path / "s.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    t = np.linspace(0, 1, 50)
-    tr = xr.Dataset({"bit_rotary_speed": (("mode", "time"), np.ones((2, 50)) * 12.566,
-                                          {"units": "rad s-1", "long_name": "bit rotary speed"}),
-                     "bit_axial_velocity": (("mode", "time"), np.ones((2, 50)) * 2e-3,
-                                            {"units": "m s-1", "long_name": "bit axial velocity"})},
-                    coords={"time": ("time", t, {"units": "s", "long_name": "time"}),
-                            "mode": ["none", "cpd"]})
-    fig = plot_traces(tr)
-    assert len(fig.axes) == 4  # two panels x one column per mode
-    speed = panels(fig, r"^bit rotary speed \[rpm\]$")
-    assert len(speed) == 1  # labelled in the first column, the row shares its y axis
-    assert speed[0].lines[0].get_ydata()[0] == pytest.approx(120.0, rel=1e-4)
-    assert [ax.get_title() for ax in fig.axes if ax.get_title()] == ["mode = none", "mode = cpd"]
-    tr.to_netcdf(tmp_path / "t.nc")
-    assert plot_file(tmp_path / "t.nc", tmp_path / "t.png").stat().st_size > 1000
 
 
 def test_plot_file_into_a_directory(tmp_path):

@@ -137,7 +137,8 @@ def test_switch_on_marks_t_on_and_states_each_point_fate():
     rows = [ax for ax in fig.axes if ax.get_ylabel()]
     assert len(rows) == 2  # no impact, then the largest Fa at the largest Ft
     assert rows[0].get_title(loc="left").endswith("still sticks at the end")
-    assert rows[1].get_title(loc="left") == "Fa 10 kN, Ft 1 kN m: last stick at t_on + 12.3 s"
+    assert rows[1].get_title(loc="left") == ("(c) Fa = 10 kN, Ft = 1 kN m: last stick at "
+                                             "t_on + 12.3 s")  # panels (a)-(d), symbols
     for ax in rows:
         lines = [ln for ln in ax.lines if np.allclose(ln.get_xdata(), 40.0)]
         assert lines, "t_on is not marked"
