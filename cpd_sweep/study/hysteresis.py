@@ -92,9 +92,10 @@ def plot_hysteresis(ds: xr.Dataset, panels=PANELS):
         if notes:
             ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=8,
                     va="bottom", color="0.3")
+    handles = axes[0][0].get_legend_handles_labels()[0]
     if failed:
-        axes[0][0].plot([], [], label=FAILED_LABEL, **FAILED_STYLE)
-    axes[0][0].legend(fontsize=8, loc="lower right")
+        handles.append(plt.Line2D([], [], label=FAILED_LABEL, **FAILED_STYLE))
+    axes[0][0].legend(handles=handles, fontsize=8, loc="lower right")
     letter_panels(axes[0])
     fig.suptitle(f"{ds.attrs.get('sweep_name', 'continuation')}: up and down along "
                  f"{symbol(ds, axis)} (each point starts from the previous point's final "

@@ -72,3 +72,14 @@ def test_the_plot_command_sends_a_two_way_continuation_here(tmp_path):
     LOOP.to_netcdf(path)
     written = plot_any(path, tmp_path / "loop.png")
     assert [p.name for p in written] == ["loop.png"] and written[0].stat().st_size > 10_000
+
+
+def test_panels_lettered_the_axis_named_by_its_symbol_and_failed_points_marked():
+    broken = LOOP.copy(deep=True)
+    broken["S1"][2, 1] = np.nan  # 4 kN coming down did not finish
+    fig = plot_hysteresis(broken)
+    assert [ax.get_title(loc="left") for ax in fig.axes] == ["(a)", "(b)"]
+    assert "along axial impact amplitude (" in fig._suptitle.get_text()  # no parameter key
+    marks = [ln for ln in fig.axes[0].lines if ln.get_marker() == "X"]
+    assert [list(m.get_xdata()) for m in marks] == [[4.0]]
+    assert not [ln for ln in fig.axes[1].lines if ln.get_marker() == "X"]

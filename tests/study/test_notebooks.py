@@ -1,20 +1,26 @@
-"""The notebooks run top to bottom on small results files, without a Jupyter kernel.
+"""The notebooks run top to bottom in a real Jupyter kernel (nbclient, the ``python3`` kernel
+of this interpreter) on small results files.
 
-The code cells of each ``notebooks/*.ipynb`` are executed in order in one fresh namespace,
-with ``CPD_SWEEP_RESULTS`` pointing at results made here from the real sweep files with a
-1 s run (``t_end``/``t_transient`` shortened; axes and sweep names kept, so that
-:func:`cpd_sweep.study.paper.compare` finds the claims). Each notebook must draw one PNG per study
-and print one claims table per study; without results files it must only print the commands.
+``CPD_SWEEP_RESULTS`` points at results made here from the real sweep files with a 1 s run
+(``t_end``/``t_transient`` shortened; axes and sweep names kept, so that
+:func:`cpd_sweep.study.paper.compare` finds the claims); the kernel inherits it, as it would
+from a user's shell. Each notebook must draw one PNG per study, show it inline and print one
+claims table per study; without results files it must only print the commands. Their text
+must start with the commands that make the results, and the simulated time it states must be
+the sweep files'.
 """
 from __future__ import annotations
 
 import json
 import re
+import tomllib
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("matplotlib")
+nbclient = pytest.importorskip("nbclient")
+nbformat = pytest.importorskip("nbformat")
 from shipped_sweeps import run_shortened  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,6 +34,7 @@ STUDIES = tuple(s for studies in EXPECTED.values() for s in studies)
 TINY_SOLVER = {"t_end": 1.0, "t_transient": 0.5}  # s: a few ms of compute per point
 TABLE_HEADER = "| § | claim |"
 SIMULATION_CALLS = ("run_point", "simulate", "execute", "run_sweep")
+CELL_TIMEOUT = 600  # s per cell: the first import compiles nothing, but the machine is shared
 
 
 def load(path: Path) -> dict:
@@ -38,9 +45,17 @@ def code_cells(nb: dict) -> list[str]:
     return ["".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code"]
 
 
+def markdown_cells(nb: dict) -> list[str]:
+    return ["".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown"]
+
+
 def studies_of(nb: dict) -> tuple[str, ...]:
     """The studies a notebook opens, in order (``open_study("figNN")`` calls)."""
     return tuple(re.findall(r'open_study\("(\w+)"\)', "\n".join(code_cells(nb))))
+
+
+def solver(study: str) -> dict:
+    return tomllib.loads((ROOT / "sweeps" / f"{study}.toml").read_text())["solver"]
 
 
 @pytest.fixture(scope="module")
@@ -51,15 +66,26 @@ def tiny_results(tmp_path_factory) -> Path:
     return out
 
 
-def run_notebook(path: Path, results: Path, figures: Path, monkeypatch) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
+def run_in_kernel(path: Path, results: Path, figures: Path, monkeypatch):
+    """Execute the notebook in a fresh ``python3`` kernel started in ``figures``' parent
+    folder (so its default ../results never touches the repository); returns the executed
+    notebook and what its cells printed."""
     monkeypatch.setenv("CPD_SWEEP_RESULTS", str(results))
     monkeypatch.setenv("CPD_SWEEP_FIGURES", str(figures))
-    monkeypatch.chdir(figures.parent)  # the default ../results etc. never touch the repo
-    namespace = {"__name__": "__main__"}
-    for i, source in enumerate(code_cells(load(path))):
-        exec(compile(source, f"{path.name} (code cell {i})", "exec"), namespace)
+    figures.parent.mkdir(parents=True, exist_ok=True)
+    nb = nbformat.read(path, as_version=4)
+    client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
+                                     resources={"metadata": {"path": str(figures.parent)}})
+    client.execute()
+    printed = "".join(out.get("text", "") for cell in nb.cells if cell.cell_type == "code"
+                      for out in cell.outputs
+                      if out.output_type == "stream" and out.name == "stdout")
+    return nb, printed
+
+
+def inline_images(nb) -> int:
+    return sum("image/png" in out.get("data", {}) for cell in nb.cells
+               if cell.cell_type == "code" for out in cell.outputs)
 
 
 def test_the_three_notebooks_show_every_study():
@@ -69,10 +95,9 @@ def test_the_three_notebooks_show_every_study():
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_runs_on_results(path, tiny_results, tmp_path, monkeypatch, capsys):
+def test_notebook_runs_in_a_kernel_on_results(path, tiny_results, tmp_path, monkeypatch):
     figures = tmp_path / "figures"
-    run_notebook(path, tiny_results, figures, monkeypatch)
-    out = capsys.readouterr().out
+    nb, out = run_in_kernel(path, tiny_results, figures, monkeypatch)
     studies = EXPECTED[path.name]
     for study in studies:
         pngs = sorted(figures.glob(f"{study}*.png"))
@@ -84,21 +109,51 @@ def test_notebook_runs_on_results(path, tiny_results, tmp_path, monkeypatch, cap
         assert rows, f"{study}: no claim rows printed"
         assert not [r for r in rows if "cannot evaluate" in r], rows
         assert f"{study}: " in out  # the summary's title line
+    assert inline_images(nb) == len(studies)  # shown inside Jupyter, one per study
     assert out.count(TABLE_HEADER) == len(studies)
     assert out.count("Sa [g]") == len(studies)  # one summary per study, with units
     assert "not found" not in out
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_without_results_prints_the_commands(path, tmp_path, monkeypatch, capsys):
+def test_notebook_without_results_prints_the_commands(path, tmp_path, monkeypatch):
     empty, figures = tmp_path / "results", tmp_path / "figures"
     empty.mkdir()
-    run_notebook(path, empty, figures, monkeypatch)
-    out = capsys.readouterr().out
+    nb, out = run_in_kernel(path, empty, figures, monkeypatch)
     for study in EXPECTED[path.name]:
         assert f"python -m cpd_sweep sweeps/{study}.toml" in out
     assert TABLE_HEADER not in out
-    assert not list(figures.glob("*.png"))
+    assert not list(figures.glob("*.png")) and inline_images(nb) == 0
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_notebook_starts_with_the_commands_and_states_the_sweeps_times(path):
+    """The first cell: the title, then the commands that make every result the notebook
+    reads; every 'N s simulated' beside a sweep file is that file's t_end, every 'the last
+    N s' its window."""
+    nb = load(path)
+    first = markdown_cells(nb)[0]
+    title, _, rest = first.partition("\n\n")
+    assert title.startswith("# ")
+    paragraphs = rest.split("\n\n")
+    assert paragraphs[0].startswith("Make the results first")
+    assert paragraphs[1].startswith("```bash\n")  # the commands come right after
+    block = re.match(r"```bash\n(.*?)```", paragraphs[1], re.S)
+    for study in EXPECTED[path.name]:
+        assert f"python -m cpd_sweep sweeps/{study}.toml" in block.group(1), study
+    stated = 0
+    for text in markdown_cells(nb):
+        named = set(re.findall(r"sweeps/(\w+)\.toml", text)) & set(STUDIES)
+        for seconds in re.findall(r"(\d+(?:\.\d+)?) s simulated", text):
+            assert named, text
+            for study in named:
+                assert float(seconds) == solver(study)["t_end"], (study, text)
+            stated += 1
+        for seconds in re.findall(r"the last (\d+(?:\.\d+)?) s", text):
+            for study in named:
+                s = solver(study)
+                assert float(seconds) == s["t_end"] - s["t_transient"], (study, text)
+    assert stated >= len(EXPECTED[path.name])  # the first cell and one per study
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)

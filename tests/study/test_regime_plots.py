@@ -213,3 +213,17 @@ def test_a_record_that_ends_before_t_on_gives_the_map_without_cure_times(tmp_pat
     assert [p.name for p in out] == ["short.png", "short_cost.png"]
     words = texts(rp.plot_regime_map(ds).axes[0])
     assert words[(0, 0)] == "S1 1.06\nstuck 20 %"
+
+
+def test_a_failed_cell_is_said_to_have_failed():
+    ds = switch_on()
+    ds["status"] = ((FA, FT), np.array([[0, 0], [0, 2]], dtype=np.int8))
+    for name in ("S1", "Sa", "stick_fraction", "bounce_fraction"):
+        ds[name][1, 1] = np.nan
+    fig = rp.plot_regime_map(ds)
+    assert texts(fig.axes[0])[(1, 1)] == "failed or\nnon-finite"
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert rp.UNKNOWN_LABEL in legend
+    cost = rp.plot_cost(ds)
+    assert [ax.get_title(loc="left") for ax in cost.axes] == ["(a)", "(b)", "(c)"]
+    assert all(texts(ax)[(1, 1)] == "failed" for ax in cost.axes)
