@@ -11,6 +11,7 @@ the sweep files'.
 """
 from __future__ import annotations
 
+import copy
 import json
 import re
 import tomllib
@@ -66,26 +67,56 @@ def tiny_results(tmp_path_factory) -> Path:
     return out
 
 
-def run_in_kernel(path: Path, results: Path, figures: Path, monkeypatch):
-    """Execute the notebook in a fresh ``python3`` kernel started in ``figures``' parent
-    folder (so its default ../results never touches the repository); returns the executed
-    notebook and what its cells printed."""
-    monkeypatch.setenv("CPD_SWEEP_RESULTS", str(results))
-    monkeypatch.setenv("CPD_SWEEP_FIGURES", str(figures))
-    figures.parent.mkdir(parents=True, exist_ok=True)
+def printed(cells) -> str:
+    return "".join(out.get("text", "") for cell in cells if cell.cell_type == "code"
+                   for out in cell.outputs if out.output_type == "stream" and out.name == "stdout")
+
+
+def inline_images(cells) -> int:
+    return sum("image/png" in out.get("data", {}) for cell in cells
+               if cell.cell_type == "code" for out in cell.outputs)
+
+
+def run_twice_in_a_kernel(path: Path, first: tuple[Path, Path], second: tuple[Path, Path],
+                          monkeypatch):
+    """Execute the notebook top to bottom in one fresh ``python3`` kernel, started in a
+    scratch folder (its default ../results never touches the repository) with
+    ``CPD_SWEEP_RESULTS, CPD_SWEEP_FIGURES = first`` in its environment, then once more with
+    them set to ``second`` (a cell setting the variables, as a parameter cell would): one
+    kernel start for both cases. Returns the executed cells of each pass."""
+    monkeypatch.setenv("CPD_SWEEP_RESULTS", str(first[0]))
+    monkeypatch.setenv("CPD_SWEEP_FIGURES", str(first[1]))
+    cwd = first[1].parent / "cwd"
+    cwd.mkdir(parents=True, exist_ok=True)
     nb = nbformat.read(path, as_version=4)
     client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
-                                     resources={"metadata": {"path": str(figures.parent)}})
-    client.execute()
-    printed = "".join(out.get("text", "") for cell in nb.cells if cell.cell_type == "code"
-                      for out in cell.outputs
-                      if out.output_type == "stream" and out.name == "stdout")
-    return nb, printed
+                                     resources={"metadata": {"path": str(cwd)}})
+    switch = nbformat.v4.new_code_cell(
+        f"import os\nos.environ['CPD_SWEEP_RESULTS'] = {str(second[0])!r}\n"
+        f"os.environ['CPD_SWEEP_FIGURES'] = {str(second[1])!r}")
+    passes = [copy.deepcopy(nb.cells), [switch] + copy.deepcopy(nb.cells)]
+    with client.setup_kernel():
+        for cells in passes:
+            nb.cells = cells  # the client records outputs by index into nb.cells
+            for i, cell in enumerate(cells):
+                client.execute_cell(cell, i)
+    return passes[0], passes[1][1:]
 
 
-def inline_images(nb) -> int:
-    return sum("image/png" in out.get("data", {}) for cell in nb.cells
-               if cell.cell_type == "code" for out in cell.outputs)
+@pytest.fixture(scope="module")
+def executed(tiny_results, tmp_path_factory) -> dict:
+    """Per notebook: (cells, figures folder) without results, then with the tiny ones."""
+    out = {}
+    with pytest.MonkeyPatch.context() as mp:
+        for path in NOTEBOOKS:
+            base = tmp_path_factory.mktemp(path.stem)
+            empty, figures_empty, figures = base / "empty", base / "fig0", base / "figures"
+            empty.mkdir()
+            without, with_results = run_twice_in_a_kernel(
+                path, (empty, figures_empty), (tiny_results, figures), mp)
+            out[path.name] = (without, sorted(figures_empty.glob("*.png")), with_results,
+                              figures)
+    return out
 
 
 def test_the_three_notebooks_show_every_study():
@@ -95,9 +126,9 @@ def test_the_three_notebooks_show_every_study():
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_runs_in_a_kernel_on_results(path, tiny_results, tmp_path, monkeypatch):
-    figures = tmp_path / "figures"
-    nb, out = run_in_kernel(path, tiny_results, figures, monkeypatch)
+def test_notebook_runs_in_a_kernel_on_results(path, executed):
+    _, _, cells, figures = executed[path.name]
+    out = printed(cells)
     studies = EXPECTED[path.name]
     for study in studies:
         pngs = sorted(figures.glob(f"{study}*.png"))
@@ -109,21 +140,20 @@ def test_notebook_runs_in_a_kernel_on_results(path, tiny_results, tmp_path, monk
         assert rows, f"{study}: no claim rows printed"
         assert not [r for r in rows if "cannot evaluate" in r], rows
         assert f"{study}: " in out  # the summary's title line
-    assert inline_images(nb) == len(studies)  # shown inside Jupyter, one per study
+    assert inline_images(cells) == len(studies)  # shown inside Jupyter, one per study
     assert out.count(TABLE_HEADER) == len(studies)
     assert out.count("Sa [g]") == len(studies)  # one summary per study, with units
     assert "not found" not in out
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_without_results_prints_the_commands(path, tmp_path, monkeypatch):
-    empty, figures = tmp_path / "results", tmp_path / "figures"
-    empty.mkdir()
-    nb, out = run_in_kernel(path, empty, figures, monkeypatch)
+def test_notebook_without_results_prints_the_commands(path, executed):
+    cells, pngs, _, _ = executed[path.name]
+    out = printed(cells)
     for study in EXPECTED[path.name]:
         assert f"python -m cpd_sweep sweeps/{study}.toml" in out
     assert TABLE_HEADER not in out
-    assert not list(figures.glob("*.png")) and inline_images(nb) == 0
+    assert not pngs and inline_images(cells) == 0
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
