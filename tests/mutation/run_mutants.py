@@ -35,7 +35,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 #: test files left out of the fast set (minutes each, or figures only)
-SLOW = ("test_paper_trends.py", "test_notebooks.py", "test_plots.py", "benchmarks_smoke")
+SLOW = ("test_paper_trends.py", "test_notebooks.py", "test_plots.py", "test_trace_plots.py",
+        "benchmarks_smoke")
 
 PHYSICS = ("test_bit_rock.py", "test_chain.py", "test_damping.py", "test_convergence.py",
            "test_convergence_stickslip.py", "test_kernel_physics.py", "test_history.py",
