@@ -59,7 +59,10 @@ def stability_map(x: tuple[str, list], y: tuple[str, list], preset: str | None =
 def operating_point(ds: xr.Dataset) -> dict:
     """The values of the map's two axis keys at the sweep's base point (its preset and
     ``[params]``, from the ``preset`` and ``sweep_toml`` attributes), in the axes' units; {}
-    if the file does not say."""
+    if the file does not say (a map from :func:`stability_map`, whose overrides are not
+    stored)."""
+    if "sweep_toml" not in ds.attrs:
+        return {}
     try:
         values = tomllib.loads(ds.attrs.get("sweep_toml", "")).get("params", {})
         params = merged_params(ds.attrs.get("preset") or None, values)

@@ -71,6 +71,9 @@ def test_map_scale_is_symmetric_the_operating_point_and_failed_points_marked():
     assert ax.get_ylabel() == "top-drive feed velocity V0 [m/s]"
     assert operating_point(ds) == pytest.approx({"rotary_speed_rpm": 120.0,
                                                  "feed_velocity": 2.22e-3})
+    unsaid = ds.copy()
+    del unsaid.attrs["sweep_toml"]  # a map from stability_map(): its overrides are not stored
+    assert operating_point(unsaid) == {}
     (star,) = [ln for ln in ax.lines if ln.get_marker() == "*"]
     assert (star.get_xdata()[0], star.get_ydata()[0]) == pytest.approx((120.0, 2.22e-3))
     (failed,) = [ln for ln in ax.lines if ln.get_marker() == "X"]
