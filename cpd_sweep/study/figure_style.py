@@ -213,9 +213,16 @@ def output_path(path: Path, out: str | Path | None) -> Path:
 
 
 def save(fig, out: Path, dpi: int = 120) -> Path:
-    """Write ``fig`` to ``out`` (its folder created) and close it; returns ``out``."""
+    """Write ``fig`` to ``out`` (its folder created) and close it; returns ``out``. The
+    layout is computed once and frozen first: ``savefig`` would otherwise draw the figure
+    twice, once for the layout alone (a third of the draw time of a 20-panel trace figure)."""
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
+        engine = fig.get_layout_engine()
+        if engine is not None:
+            fig.set_dpi(dpi)
+            engine.execute(fig)
+            fig.set_layout_engine("none")
         fig.savefig(out, dpi=dpi)
     finally:
         pyplot().close(fig)
