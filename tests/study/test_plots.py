@@ -96,10 +96,11 @@ def test_rock_strength_study_in_mpa(results):
     """Fig. 14 sweeps intrinsic_specific_energy in Pa: the axis shows 100-140 MPa, no 1e8."""
     with xr.open_dataset(results["fig14"]) as ds:
         fig = plot_study(ds)
+    fig.canvas.draw()  # the tick formatters' offsets are set at draw time
     for ax in fig.axes:
         assert ax.get_xlabel() == "rock intrinsic specific energy ε [MPa]"
         assert ax.lines[0].get_xdata() == pytest.approx([100, 110, 120, 130, 140])
-        assert ax.xaxis.get_major_formatter().get_offset() == ""  # drawn by _fit_labels
+        assert ax.xaxis.get_major_formatter().get_offset() == ""  # no "1e8" offset
         assert [t.get_text() for t in ax.get_legend().get_texts()] == [
             "non-impact drilling", "CPD (Fa = 5 kN, Ft = 1 kN m, f = 20 Hz)"]
     assert_nothing_clipped(fig)
