@@ -2,21 +2,19 @@
 
 Three steps (docs/model.md, "Linear stability of steady drilling", defends them):
 
-1. **Guesses**: the eigenvalues of a Chebyshev collocation of the delay system's generator. The
-   delay acts only on the scalar depth of cut, so the history kept is that of the one
-   combination ``z = x_b - (V0/Omega0) phi_b`` on ``N + 1`` Chebyshev points of ``[-tau0, 0]``:
-   a matrix of size ``(4 n + N)`` (both channels simulated), not ``4 n (N + 1)``.
+1. **Guesses**, fast path first: the chain's poles moved by the loop to first order and the
+   minima of ``|D|`` along the counted lines, refined by Newton on the modal expansion of ``D``
+   (deflated by the roots already found on later passes). If the count (step 3) finds zeros
+   these roots do not account for, the collocation: the eigenvalues of a Chebyshev
+   collocation of the delay system's generator. The delay acts only on the scalar depth of
+   cut, so the history kept is that of the one combination ``z = x_b - (V0/Omega0) phi_b`` on
+   ``N + 1`` Chebyshev points of ``[-tau0, 0]``: a matrix of size ``(4 n + N)`` (both channels
+   simulated), not ``4 n (N + 1)``; refined (``N`` doubled) while the count disagrees.
 2. **Polish**: Newton on the exact characteristic function ``D(s)`` of
    :mod:`cpd_sweep.model.linear` (receptances by tridiagonal elimination), to round-off.
-3. **Count**: the zeros of ``D`` right of a vertical line ``Re s = sigma`` by the argument
-   principle. ``D = 1 + E H`` with ``|E| <= 1 + exp(-sigma tau0)`` and, from the modal
-   expansion with ``sum_k h_k = 0``, ``|H(s)| <= sum_k |h_k lam_k| / (|s| |s - lam_k|)``, so outside
-   a box where ``|s| dist(s, lam) >= 2 |E|max sum |h_k lam_k|`` the value stays in the disc
-   ``|D - 1| <= 1/2``: no zero there, and the winding along the box's top, bottom and right
-   edges is read from their ends.
-   Only the left edge is sampled (its upper half: ``D(conj s) = conj D(s)``). The count is
-   ``winding + poles`` (the chain eigenvalues inside), repeated on a sampling twice as fine.
-   If the polished roots do not account for every counted zero, the collocation is refined.
+3. **Count**: the zeros of ``D`` right of ``Re s = 0`` and of a line just left of the listed
+   roots, by the argument principle with a proven step (:mod:`cpd_sweep.model.root_count`);
+   the collocation path counts twice, the second time on a sampling twice as fine.
 """
 from __future__ import annotations
 
@@ -26,10 +24,14 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from cpd_sweep.model.linear import LinearModel
+from cpd_sweep.model.root_count import line_count, modal_d, count_zeros
 
 N_CHEB_START = 32
 N_CHEB_MAX = 512
 EXTRA_GUESSES = 6
+FAST_GUESSES = 40  # moved chain poles tried by the fast path, rightmost first
+FAST_PASSES = 3
+POLISH = 8  # Newton steps on the exact D after the modal Newton
 
 
 @dataclass(frozen=True)
@@ -129,110 +131,117 @@ def clear_line(lo: float, hi: float, points: np.ndarray) -> float:
     return 0.5 * (edges[k] + edges[k + 1])
 
 
-def count_zeros(model: LinearModel, line: float, poles, residues, known=(), refine: int = 1):
-    """Zeros of ``D`` with ``Re s > line`` by the argument principle (module docstring).
-    ``known`` points (roots found) cluster the samples; ``refine`` divides every spacing."""
-    tau = model.tau0
-    # G(s) ~ 1/(m_b s^2) (a force moves a position: sum_k h_k = 0), so
-    # H(s) = sum_k h_k lam_k / (s (s - lam_k)) and |E H| <= e_max B / (|s| dist) <= 1/2 where
-    # |s| dist >= 2 e_max B, B = sum |h_k lam_k|
-    e_max = 1.0 + np.exp(-line * tau)
-    b2 = 2.0 * e_max * float(np.sum(np.abs(residues * poles)))
-    m_im = float(np.max(np.abs(poles.imag), initial=0.0))
-    m_re = float(np.max(poles.real, initial=0.0))
-    top = 0.5 * m_im + np.sqrt(0.25 * m_im ** 2 + b2) + 1.0 / tau
-    right = max(0.5 * m_re + np.sqrt(0.25 * m_re ** 2 + b2), line) + 1.0 / tau
-    singular = np.concatenate([poles, np.asarray(known, dtype=complex)])
-    w = _edge_samples(line, top, tau, singular, refine)
-    s = line + 1j * w
-    h = np.sum(residues[None, :] / (s[:, None] - poles[None, :]), axis=1)
-    val = 1.0 + (1.0 - np.exp(-s * tau)) * h
-    phase = _refined_phase(model, line, w, val, residues, poles)
-    corner = 1.0 + (1.0 - np.exp(-(right + 1j * top) * tau)) * np.sum(
-        residues / (right + 1j * top - poles))
-    if abs(corner - 1.0) > 0.5 or abs(val[-1] - 1.0) > 0.5:
-        raise RuntimeError("root count: the contour's far edges are not clear of zeros")
-    # counter-clockwise: 2 x (left edge from top down to the real axis + the top's corner)
-    winding = 2.0 * (phase[0] - phase[-1] + np.angle(val[-1])) / (2.0 * np.pi)
-    count = int(round(winding))
-    if abs(winding - count) > 1e-6:
-        raise RuntimeError(f"root count: winding number {winding!r} is not an integer")
-    return count + int(np.sum(poles.real > line))
-
-
-def _edge_samples(line, top, tau, singular, refine):
-    """Ordinates in ``[0, top]`` for the left edge: a base spacing of 1/16 of the delay's
-    period ``2 pi / tau0`` (or 1/100 of the height), clustered geometrically (ratio 1.25)
-    about each pole or known root lying close to the line."""
-    base = min(2.0 * np.pi / tau / 16.0, top / 100.0) / refine
-    grid = [np.linspace(0.0, top, int(np.ceil(top / base)) + 1)]
-    dist = np.abs(singular.real - line)
-    near = (dist < 4.0 * base) & (np.abs(singular.imag) <= top)
-    ratio = 1.25 ** (1.0 / refine)
-    for p, dp in zip(singular[near], dist[near]):
-        steps = dp * 0.25 / refine * ratio ** np.arange(int(np.log(8 * base / dp) / np.log(ratio)) + 2)
-        offsets = np.concatenate([[0.0], np.cumsum(steps)])
-        grid.append(abs(p.imag) + np.concatenate([-offsets, offsets]))
-    w = np.unique(np.concatenate(grid))
-    return w[(w >= 0.0) & (w <= top)]
-
-
-def _refined_phase(model, line, w, val, residues, poles, max_rounds: int = 40):
-    """Continuous phase of ``D`` along the samples, bisecting every interval whose phase step
-    exceeds pi / 8 (an interval that keeps failing means a zero on the line: error)."""
-    for _ in range(max_rounds):
-        step = np.angle(val[1:] / val[:-1])
-        bad = np.abs(step) > np.pi / 8
-        if not bad.any():
-            return np.concatenate([[np.angle(val[0])], np.angle(val[0]) + np.cumsum(step)])
-        mid = 0.5 * (w[:-1][bad] + w[1:][bad])
-        s = line + 1j * mid
-        new = 1.0 + (1.0 - np.exp(-s * model.tau0)) * np.sum(
-            residues[None, :] / (s[:, None] - poles[None, :]), axis=1)
-        order = np.argsort(np.concatenate([w, mid]), kind="stable")
-        w = np.concatenate([w, mid])[order]
-        val = np.concatenate([val, new])[order]
-    raise RuntimeError(f"root count: D(s) has a zero on or next to the line Re s = {line!r}")
-
-
-def rightmost_roots(model: LinearModel, count: int = 6, n_cheb: int = N_CHEB_START) -> Roots:
+def rightmost_roots(model: LinearModel, count: int = 6, n_cheb: int | None = None) -> Roots:
     """The ``count`` rightmost characteristic roots (``Im >= 0``) and the count of roots in
-    ``Re s > 0``, each checked by the argument principle (module docstring); ``n_cheb`` is the
-    first collocation tried (doubled until the counts agree). BLAS runs on one thread: these
-    eigenproblems are too small to gain from more, and lose much on a shared machine."""
+    ``Re s > 0``, each checked by the argument principle (module docstring). Without
+    ``n_cheb``, the fast guesses first and the collocation (from ``N_CHEB_START``) only if
+    they fail the count; with it, the collocation alone, from ``n_cheb`` (doubled until the
+    counts agree). BLAS runs on one thread: these problems are too small to gain from more,
+    and lose much on a shared machine."""
     with threadpool_limits(1, user_api="blas"):
-        return _rightmost(model, count, n_cheb)
+        poles, residues = model.poles()
+        if not model.law:  # no loop: the chain's own eigenvalues
+            roots = _unique_upper(poles)
+            line = clear_line(0.0, 1e-9 * max(1.0, float(np.max(np.abs(poles)))), poles)
+            return Roots(roots[:count], zeros_right_of(roots, line), line, 0, -np.inf,
+                         len(roots))
+        try:
+            found = _fast(model, count, poles, residues) if n_cheb is None else None
+        except RuntimeError:  # a zero on a line counted before the roots were known
+            found = None
+        return found or _collocation(model, count, n_cheb or N_CHEB_START, poles, residues)
 
 
-def _rightmost(model, count, n_cheb):
-    poles, residues = model.poles()
-    if not model.law:  # no loop: the chain's own eigenvalues
-        roots = _unique_upper(poles)
-        line = clear_line(0.0, 1e-9 * max(1.0, float(np.max(np.abs(poles)))), poles)
-        return Roots(roots[:count], zeros_right_of(roots, line), line, 0, -np.inf, len(roots))
+def _collocation(model, count, n_cheb, poles, residues):
     while True:
-        roots = _polished(model, n_cheb, count)
-        checked = _checks(model, roots, count, poles, residues)
-        if checked is not None:
-            unstable, u_line, c_line, c_count = checked
-            return Roots(roots[:count], unstable, u_line, n_cheb, c_line, c_count)
+        lam = np.linalg.eigvals(generator_matrix(model, n_cheb))
+        lam = lam[(lam.imag >= 0.0) & (np.abs(lam) * model.tau0 <= n_cheb)]
+        lam = lam[np.argsort(-lam.real)]
+        roots = _unique_upper(newton(model, np.concatenate(
+            [lam[lam.real > 0.0], lam[:count + EXTRA_GUESSES]])))
+        lines = _lines(roots, count, poles)
+        counts = [{count_zeros(model, line, poles, residues, roots, refine) for refine in (1, 2)}
+                  for line in lines]
+        if all(c == {zeros_right_of(roots, line)} for c, line in zip(counts, lines)):
+            return Roots(roots[:count], counts[0].pop(), lines[0], n_cheb, lines[1],
+                         counts[1].pop())
         if n_cheb >= N_CHEB_MAX:
             raise RuntimeError(f"characteristic roots: the argument principle counts zeros the "
                                f"collocation (up to N = {n_cheb}) does not find")
         n_cheb *= 2
 
 
-def _polished(model, n_cheb, count):
-    lam = np.linalg.eigvals(generator_matrix(model, n_cheb))
-    lam = lam[(lam.imag >= 0.0) & (np.abs(lam) * model.tau0 <= n_cheb)]
-    lam = lam[np.argsort(-lam.real)]
-    guesses = np.concatenate([lam[lam.real > 0.0], lam[:count + EXTRA_GUESSES]])
-    return _unique_upper(newton(model, guesses))
+def _fast(model, count, poles, residues):
+    """Roots from guesses without an eigenproblem: the chain poles moved by the loop to first
+    order, and the minima of ``|D|`` along the counted lines; modal Newton, deflated by the
+    roots already found on later passes, then Newton on the exact ``D``. ``Roots``, or None
+    when after ``FAST_PASSES`` the roots still do not account for every zero counted."""
+    tau = model.tau0
+    guesses = _moved_poles(tau, poles, residues)
+    found, edges, probe = np.zeros(0, dtype=complex), {}, [0.0]
+    for _ in range(FAST_PASSES):
+        for line in probe:
+            if line not in edges:
+                edges[line] = line_count(model, line, poles, residues)
+        start = np.concatenate([guesses] + [_minima(*edges[line][1:]) for line in probe])
+        new = _modal_newton(tau, poles, residues, start, found)
+        found = _unique_upper(np.concatenate([found, newton(model, new, POLISH)]))
+        lines = _lines(found, count, poles)
+        for line in lines:
+            if line not in edges:
+                edges[line] = line_count(model, line, poles, residues)
+        probe = [line for line in lines if edges[line][0] != zeros_right_of(found, line)]
+        if not probe:
+            return Roots(found[:count], edges[lines[0]][0], lines[0], 0, lines[1],
+                         edges[lines[1]][0])
+    return None
 
 
-def _checks(model, roots, count, poles, residues):
-    """``(unstable count, its line, checked line, zeros right of it)`` when the argument
-    principle agrees with ``roots`` on both lines, else None."""
+def _moved_poles(tau, poles, residues):
+    """Each upper chain pole moved to first order in its own residue:
+    ``lam_k - E h_k / (1 + E H_k)`` at ``lam_k`` (``H_k``: the other poles' sum), the
+    ``FAST_GUESSES`` rightmost."""
+    upper = np.flatnonzero(poles.imag >= 0.0)
+    lam = poles[upper]
+    diff = lam[:, None] - poles[None, :]
+    diff[np.arange(lam.size), upper] = np.inf
+    e = 1.0 - np.exp(-lam * tau)
+    moved = lam - e * residues[upper] / (1.0 + e * ((1.0 / diff) @ residues))
+    return moved[np.argsort(-moved.real)][:FAST_GUESSES]
+
+
+def _minima(s, val):
+    """The samples where ``|D|`` has a local minimum along a line, and its real-axis end."""
+    mag = np.abs(val)
+    k = np.flatnonzero((mag[1:-1] < mag[:-2]) & (mag[1:-1] < mag[2:])) + 1
+    return np.concatenate([s[:1], s[k]])
+
+
+def _modal_newton(tau, poles, residues, s0, known, iterations: int = 30):
+    """Newton on the modal ``D`` from each of ``s0``, deflated by ``known`` roots (and their
+    conjugates); the converged values only."""
+    s = np.asarray(s0, dtype=complex)
+    known = np.concatenate([known, np.conj(known)])
+    done = np.zeros(s.shape, dtype=bool)
+    for _ in range(iterations):
+        act = np.flatnonzero(~done)
+        with np.errstate(all="ignore"):
+            val, der = modal_d(s[act], tau, poles, residues, derivative=True)
+            step = val / der
+            if known.size:
+                step = 1.0 / (1.0 / step - np.sum(1.0 / (s[act, None] - known[None, :]), axis=1))
+        s[act] -= step
+        done[act] = np.abs(step) <= 1e-9 * np.maximum(np.abs(s[act]), 1.0)
+        lost = ~np.isfinite(s) | (s.real < -1e3 / tau)  # diverging: dropped
+        s, done = s[~lost], done[~lost]
+        if done.all():
+            break
+    return s[done]
+
+
+def _lines(roots, count, poles):
+    """The two lines counted: ``Re s = 0`` (moved just right of a root or pole on it) and one
+    between the ``count``-th and the next root found."""
     everything = np.concatenate([roots, np.conj(roots), poles])
     scale = 1e-9 * max(1.0, float(np.max(np.abs(everything))))
     u_line = clear_line(0.0, scale, everything) if np.any(
@@ -241,11 +250,4 @@ def _checks(model, roots, count, poles, residues):
         c_line = clear_line(roots[count].real, roots[count - 1].real, everything)
     else:
         c_line = roots[-1].real - max(1.0, 0.1 * abs(roots[-1])) if len(roots) else -1.0
-    out = []
-    for line in (u_line, c_line):
-        counts = {count_zeros(model, line, poles, residues, roots, refine)
-                  for refine in (1, 2)}
-        if counts != {zeros_right_of(roots, line)}:
-            return None
-        out.append(counts.pop())
-    return out[0], u_line, c_line, out[1]
+    return u_line, c_line
