@@ -2,6 +2,9 @@
 (derivation and method: docs/model.md, "Linear stability of steady drilling")."""
 from __future__ import annotations
 
+import datetime
+import functools
+
 import numpy as np
 import xarray as xr
 
@@ -58,8 +61,8 @@ def stability_roots(params: Params | dict | None = None, count: int = 6) -> xr.D
     (conjugates counted: an unstable oscillatory mode counts 2); over ``node`` (top first, the
     bit last) the leading root's mode shape per unit depth-of-cut amplitude. Attributes: the
     steady state (``steady_depth_of_cut`` [m], ``delay`` [s], WOB [N], TOB [N m]) and the
-    checks (``collocation_points``; ``checked_line`` [1/s]: every root right of it is listed
-    or counted in ``checked_count``).
+    checks (``collocation_points``, 0 where the fast guesses sufficed; ``checked_line``
+    [1/s]: every root right of it is listed or counted in ``checked_count``).
     """
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
         raise ValueError(f"count = {count!r}: must be an integer >= 1 (roots to list)")
@@ -84,14 +87,24 @@ def stability_roots(params: Params | dict | None = None, count: int = 6) -> xr.D
                                                                        "last"}),
               "node_depth": ("node", chain.depth, {"units": "m", "long_name": "node depth "
                                                                             "below the top"})}
-    attrs = provenance_attrs()
+    attrs = dict(_provenance(), created=datetime.datetime.now(datetime.timezone.utc).isoformat(
+        timespec="seconds"))
     attrs.update(title="cpd_sweep stability roots of steady drilling",
                  steady_depth_of_cut=model.d0, delay=model.tau0, weight_on_bit=model.wob,
                  torque_on_bit=model.tob, collocation_points=found.n_cheb,
                  checked_line=found.checked_line, checked_count=found.checked_count,
                  simulated_channels=" ".join(ch.name for ch in model.channels),
-                 method="Chebyshev collocation guesses, Newton on D(s), argument-principle count")
+                 method=("fast guesses (chain poles moved by the loop, minima of |D|)"
+                         if found.n_cheb == 0 else "Chebyshev collocation guesses")
+                 + ", Newton on D(s), argument-principle count with a proven step")
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+@functools.lru_cache(maxsize=1)
+def _provenance() -> dict:
+    """``provenance_attrs()`` once per process: it asks git in a subprocess (about 5 ms of CPU
+    and 30 ms of wall time on a loaded machine), several times the roots' own cost."""
+    return provenance_attrs()
 
 
 ROOT_NAMES = ("growth_rate", "frequency", "unstable_roots")
