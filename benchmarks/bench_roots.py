@@ -45,7 +45,8 @@ def _timed(fn, *args, **kw):
 def per_point(rpms) -> dict:
     """Medians over the row (the first point apart: it solves the chain's eigenproblem)."""
     rows = {k: [] for k in ("wall", "cpu", "rightmost", "rightmost_cpu", "counts", "leading",
-                            "collocation_path", "collocation_eig")}
+                            "leading_cpu", "collocation_path", "collocation_path_cpu",
+                            "collocation_eig")}
     fallbacks = 0
     for rpm in rpms:
         params = merged_params("paper", {"rotary_speed_rpm": float(rpm)})
@@ -62,8 +63,10 @@ def per_point(rpms) -> dict:
         for line in (found.unstable_line, found.checked_line):
             line_count(model, line, poles, residues)
         rows["counts"].append(time.perf_counter() - t0)
-        rows["leading"].append(_timed(leading_root, params)[1])
-        rows["collocation_path"].append(_timed(roots.rightmost_roots, model, 6, n_cheb=32)[1])
+        for key, timed in (("leading", _timed(leading_root, params)),
+                           ("collocation_path", _timed(roots.rightmost_roots, model, 6, n_cheb=32))):
+            rows[key].append(timed[1])
+            rows[f"{key}_cpu"].append(timed[2])
         rows["collocation_eig"].append(_timed(np.linalg.eigvals, roots.generator_matrix(
             model, roots.N_CHEB_START))[1])
     out = {f"{k}_ms": 1e3 * float(np.median(v[1:])) for k, v in rows.items()}
@@ -90,6 +93,7 @@ def main(argv=None) -> int:
     sim = time_domain(args.sim_seconds)
     out = {"roots": roots_res, "time_domain": sim,
            "map_50x50_2cores_s": 2500 * roots_res["leading_ms"] / 1e3 / 2,
+           "map_50x50_2cores_cpu_s": 2500 * roots_res["leading_cpu_ms"] / 1e3 / 2,
            "speedup_per_point": sim["per_600s_point_s"] / (roots_res["wall_ms"] / 1e3)}
     r = roots_res
     print(f"paper string, {r['points']} points 60-200 rpm, medians; fast path fell back to the "
@@ -102,12 +106,16 @@ def main(argv=None) -> int:
                      ("  the same in CPU time [ms]", r["rightmost_cpu_ms"]),
                      ("  of which the two proven counts [ms]", r["counts_ms"]),
                      ("leading_root (a map's point, count=1) [ms]", r["leading_ms"]),
+                     ("  the same in CPU time [ms]", r["leading_cpu_ms"]),
                      ("collocation path (n_cheb = 32), for comparison [ms]", r["collocation_path_ms"]),
+                     ("  the same in CPU time [ms]", r["collocation_path_cpu_ms"]),
                      ("  its eigenproblem alone (N = 32, size 356) [ms]", r["collocation_eig_ms"]),
                      ("time-domain run, 600 s at dt = 1e-4 s (extrapolated) [s]", sim["per_600s_point_s"]),
                      ("  the same in CPU time [s]", sim["per_600s_point_cpu_s"]),
                      ("50 x 50 map on 2 processes (extrapolated from leading_root) [s]",
                       out["map_50x50_2cores_s"]),
+                     ("  the same from its CPU time (an idle machine) [s]",
+                      out["map_50x50_2cores_cpu_s"]),
                      ("speed-up per point", out["speedup_per_point"])):
         print(f"| {key} | {val:.4g} |")
     if args.json:

@@ -24,7 +24,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from cpd_sweep.model.linear import LinearModel
-from cpd_sweep.model.root_count import line_count, modal_d, count_zeros
+from cpd_sweep.model.root_count import count_zeros, line_count, modal_d
 
 N_CHEB_START = 32
 N_CHEB_MAX = 512
@@ -38,8 +38,8 @@ POLISH = 8  # Newton steps on the exact D after the modal Newton
 class Roots:
     """Roots ``s`` [1/s] with ``Im s >= 0`` (one per conjugate pair), rightmost first, and the
     checks behind them: ``unstable`` zeros of ``D`` in ``Re s > unstable_line`` (conjugates
-    counted, so an unstable oscillatory mode counts 2), ``n_cheb`` collocation points used,
-    ``checked_line``: the listed roots are all the zeros right of it (argument principle)."""
+    counted, so an unstable oscillatory mode counts 2), ``n_cheb`` collocation points used
+    (0: the fast guesses sufficed), ``checked_line``: the listed roots are all the zeros right of it (argument principle)."""
 
     roots: np.ndarray
     unstable: int
@@ -153,6 +153,8 @@ def rightmost_roots(model: LinearModel, count: int = 6, n_cheb: int | None = Non
 
 
 def _collocation(model, count, n_cheb, poles, residues):
+    """Roots from the collocation's guesses, ``n_cheb`` doubled until both lines' counts
+    (each on two samplings) agree with them."""
     while True:
         lam = np.linalg.eigvals(generator_matrix(model, n_cheb))
         lam = lam[(lam.imag >= 0.0) & (np.abs(lam) * model.tau0 <= n_cheb)]
