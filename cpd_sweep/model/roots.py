@@ -18,10 +18,11 @@ Three steps (docs/model.md, "Linear stability of steady drilling", defends them)
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from cpd_sweep.model.linear import LinearModel
 from cpd_sweep.model.root_count import count_zeros, line_count, modal_d
@@ -138,7 +139,7 @@ def rightmost_roots(model: LinearModel, count: int = 6, n_cheb: int | None = Non
     they fail the count; with it, the collocation alone, from ``n_cheb`` (doubled until the
     counts agree). BLAS runs on one thread: these problems are too small to gain from more,
     and lose much on a shared machine."""
-    with threadpool_limits(1, user_api="blas"):
+    with _blas().limit(limits=1, user_api="blas"):
         poles, residues = model.poles()
         if not model.law:  # no loop: the chain's own eigenvalues
             roots = _unique_upper(poles)
@@ -150,6 +151,13 @@ def rightmost_roots(model: LinearModel, count: int = 6, n_cheb: int | None = Non
         except RuntimeError:  # a zero on a line counted before the roots were known
             found = None
         return found or _collocation(model, count, n_cheb or N_CHEB_START, poles, residues)
+
+
+@functools.lru_cache(maxsize=1)
+def _blas() -> ThreadpoolController:
+    """The process's thread pools, found once (``threadpool_limits`` looks for them on every
+    call: 2 ms, a tenth of a point's roots)."""
+    return ThreadpoolController()
 
 
 def _collocation(model, count, n_cheb, poles, residues):
