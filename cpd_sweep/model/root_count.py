@@ -22,14 +22,16 @@ MARGIN = 0.8  # the step bound's share of |D| (1 would be the bare proof)
 
 
 def count_zeros(model: LinearModel, line: float, poles, residues, known=(), refine: int = 1):
-    """Zeros of ``D`` with ``Re s > line`` by the argument principle (module docstring);
-    ``known`` roots add their ordinates to the samples, ``refine`` divides the base spacing
-    and the step bound's margin."""
+    """Zeros of ``D`` with ``Re s > line`` [1/s] by the argument principle (module docstring);
+    ``poles``, ``residues``: ``model.poles()`` (the chain eigenvalues [1/s] and the residues of
+    ``H`` there); ``known`` roots [1/s] add their ordinates to the samples, ``refine`` (int >= 1)
+    divides the base spacing and the step bound's margin."""
     return line_count(model, line, poles, residues, known, refine)[0]
 
 
 def modal_d(s, tau, poles, residues, derivative=False):
-    """``D(s)`` (and ``dD/ds``) from the modal expansion of ``H``, for an array of ``s``."""
+    """``D(s)`` (and ``dD/ds`` [s]) from the modal expansion of ``H``, for an array of ``s``
+    [1/s]; ``tau`` the delay [s]."""
     q = 1.0 / (s[:, None] - poles[None, :])
     h, ex = q @ residues, np.exp(-s * tau)
     if not derivative:
@@ -38,7 +40,8 @@ def modal_d(s, tau, poles, residues, derivative=False):
 
 
 def _line_d(line, w, tau, poles, residues):
-    """``D(line + i w)`` for real ordinates ``w``, in real arithmetic (the count's samples)."""
+    """``D(line + i w)`` for real ordinates ``w`` [1/s], in real arithmetic (the count's
+    samples)."""
     y = w[:, None] - poles.imag[None, :]
     x = line - poles.real
     inv = 1.0 / (x * x + y * y)
@@ -48,7 +51,8 @@ def _line_d(line, w, tau, poles, residues):
 
 
 def _box(tau, line, poles, residues):
-    """Height and abscissa of the box outside which ``|D - 1| <= 1/2`` (module docstring)."""
+    """Height and abscissa [1/s] of the box outside which ``|D - 1| <= 1/2`` (module
+    docstring)."""
     b2 = 2.0 * (1.0 + np.exp(-line * tau)) * float(np.sum(np.abs(residues * poles)))
     m_im = float(np.max(np.abs(poles.imag), initial=0.0))
     m_re = float(np.max(poles.real, initial=0.0))
@@ -57,8 +61,8 @@ def _box(tau, line, poles, residues):
 
 
 def line_count(model, line, poles, residues, known=(), refine=1):
-    """``(count, s, D(s))``: the count right of ``line`` and the left edge's samples ``s``
-    (upper half, bottom first). Each interval ``[s_a, s_b]`` is split until
+    """``(count, s, D(s))``: the count right of ``line`` [1/s] and the left edge's samples ``s``
+    [1/s] (upper half, bottom first; arguments as :func:`count_zeros`). Each interval ``[s_a, s_b]`` is split until
     ``L |s_b - s_a| <= margin max(|D(s_a)|, |D(s_b)|)``, ``L`` a bound of ``|D'|`` on it from
     the modal expansion (``|E| <= 1 + exp(-line tau)``, ``|dE/ds| = tau exp(-line tau)``,
     ``|H| <= min(sum |h_k| / d_k, sum |h_k lam_k| / (|s| d_k))`` and likewise ``|H'|``, ``d_k``
