@@ -87,8 +87,8 @@ def window_metrics(t, vb, ob, omega0: float, t0: float, t1: float) -> dict:
     value, else steady), ``stick_fraction``, ``S1`` = rotary range / (2 Omega0), ``axial_range``
     = axial range / (2 V0), ``peak_bit_speed`` [rad/s], ``mean_bit_speed`` [rad/s], ``rop``
     [m/s], ``stick_slip_period`` [s] (mean time between the cycles' starts, where the speed
-    reaches Omega0 after falling below Omega0 / 2; NaN with fewer than two), ``axial_frequency`` [Hz] (the largest peak of the axial speed's
-    spectrum)."""
+    reaches Omega0 after falling below Omega0 / 2; NaN with fewer than two), ``axial_frequency``, ``rotary_frequency`` [Hz] (the largest
+    peak of the axial, the rotary speed's spectrum)."""
     import numpy as np
 
     m = (t >= t0) & (t < t1)
@@ -106,12 +106,16 @@ def window_metrics(t, vb, ob, omega0: float, t0: float, t1: float) -> dict:
         regime = "limit_cycle"
     else:
         regime = "steady"
-    x = (vb - vb.mean()) * np.hanning(vb.size)
-    spec = np.abs(np.fft.rfft(x))
-    freq = np.fft.rfftfreq(vb.size, float(np.median(np.diff(t))))
+    step = float(np.median(np.diff(t)))
+
+    def peak(x):   # the largest peak of the spectrum, zero-padded 8x (0 Hz left out)
+        n = 8 * x.size
+        spec = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(x.size), n))
+        return float(np.fft.rfftfreq(n, step)[1 + np.argmax(spec[1:])])
+
     return dict(regime=regime, stick_fraction=float(stuck.mean()), S1=float(s1),
                 axial_range=float(axial), peak_bit_speed=float(ob.max()),
                 mean_bit_speed=float(ob.mean()), rop=float(vb.mean()),
                 stick_slip_period=(float(np.mean(np.diff(starts))) if starts.size > 1
                                    else float("nan")),
-                axial_frequency=float(freq[1:][np.argmax(spec[1:])]))
+                axial_frequency=peak(vb), rotary_frequency=peak(ob))
