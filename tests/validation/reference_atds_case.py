@@ -2,7 +2,8 @@
 model (Aarsnes and van de Wouw 2019, ``ulfjakob/AxialTorsionalDrillString``, ``Coupled/``;
 docs/validation.md, "Side by side with a distributed reference model").
 
-    python tests/validation/reference_atds_case.py RPM DT T_END [chain]   # one run, printed
+    python tests/validation/reference_atds_case.py RPM DT T_END T0 [chain [start]]
+    # one run (default: lumped chain, rolling start), its metrics over T0 <= t < T_END
 
 Not a test module (``test_reference_atds.py`` uses it). The reference: 2000 m of pipe (outer
 radius 63.5 mm, inner 54.0 mm), E = 200 GPa, G = 77 GPa, rho = 8000 kg/m3, no gravity, a
@@ -119,3 +120,20 @@ def window_metrics(t, vb, ob, omega0: float, t0: float, t1: float) -> dict:
                 stick_slip_period=(float(np.mean(np.diff(starts))) if starts.size > 1
                                    else float("nan")),
                 axial_frequency=peak(vb), rotary_frequency=peak(ob))
+
+
+if __name__ == "__main__":
+    import sys
+
+    from cpd_sweep.model.point import run_point
+    from cpd_sweep.model.solver import Output, Solver
+    from cpd_sweep.physics.layout import TRACE_NAMES
+
+    rpm, dt, t_end, t0 = (float(a) for a in sys.argv[1:5])
+    chain = sys.argv[5] if len(sys.argv) > 5 else "lumped"
+    start = sys.argv[6] if len(sys.argv) > 6 else "rolling"
+    p = reference_case(rpm, chain, initial_state=start)
+    r = run_point(p, Solver(dt=dt, t_end=t_end), Output(stride=max(1, round(3e-3 / dt))))
+    tr = {k: r.traces[i] for i, k in enumerate(TRACE_NAMES)}
+    print(window_metrics(tr["time"], tr["bit_axial_velocity"], tr["bit_rotary_speed"],
+                         p.rotary_speed, t0, t_end))
