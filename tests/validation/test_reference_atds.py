@@ -27,7 +27,7 @@ CASES = json.loads((DATA / "cases.json").read_text())
 # the lumped chain's modes k = 1 .. 4 of each channel: discretisation error (kappa h)^2 / 24
 # (0.078 % at k = 4 for h = 25 m) plus the top spring's compliance (5e-5)
 MODES, FREQUENCY_TOLERANCE = 4, 1e-3
-# the 20 rpm cycle's frequency: 2.1 % apart at dt = 5e-5 s, 1.1 % change to 2.5e-5 s (docs)
+# the 20 rpm cycle's frequency: 2.0 % apart at dt = 5e-5 and 2.5e-5 s (docs)
 CYCLE_FREQUENCY_TOLERANCE = 0.05
 
 
@@ -77,9 +77,10 @@ def test_main_case_regime():
 
 def test_20rpm_cycle_frequency():
     """At 20 rpm both bits oscillate in a coupled cycle near the second torsional mode: its
-    frequency (the rotary speed's spectral peak over 80-100 s) to 5 %. Measured -2.1 % at
-    this step (-8.3 % at 1e-4 s, -1.0 % at 2.5e-5 s); the regime is not compared: ours is
-    not converged in dt there (docs)."""
+    frequency (the rotary speed's spectral peak over 80-100 s) to 5 %. Measured -2.0 % at
+    this step and at 2.5e-5 s (-8.2 % at 1e-4 s). The frequency is locked to the delay (0.9
+    of the blade-passing frequency in both): it checks the regenerative mechanism, not the
+    string's stiffness. The regime is not compared: ours stick-slips only at 1e-4 s (docs)."""
     ref, ours = run_ours("rpm_20", 5e-5)
     assert ref["regime"] == "stick_slip"
     assert ours["rotary_frequency"] == pytest.approx(ref["rotary_frequency"],
