@@ -54,6 +54,21 @@ def test_natural_frequencies_match_the_distributed_string(channel):
     np.testing.assert_allclose(ours, ref, rtol=FREQUENCY_TOLERANCE)
 
 
+@pytest.mark.parametrize("case", ["main_30rpm", "rpm_20"])
+def test_stored_traces_give_the_stored_metrics(case):
+    """The decimated reference traces, through today's ``window_metrics``, give the metrics
+    stored from the full 3 ms records: the regime, and the cycle frequency, S1 and peak to
+    1 % (measured: 0.03 %, 0.004 %, 0; the trace keeps every 3rd or 10th sample)."""
+    ref = CASES[case]
+    with open(DATA / ref["trace"]) as f:
+        a = np.array([[float(v) for v in r.values()] for r in csv.DictReader(f)])
+    got = window_metrics(a[:, 0], a[:, 1], a[:, 2], ref["rpm"] * math.pi / 30, *ref["window"])
+    want = ref["window_metrics"]
+    assert got["regime"] == want["regime"]
+    for key in ("rotary_frequency", "S1", "peak_bit_speed"):
+        assert got[key] == pytest.approx(want[key], rel=0.01), key
+
+
 def run_ours(case, dt):
     """Our run of a reference case: the lumped chain from the ``rolling`` start (the string
     turning at Omega0, the bit about to stick: the built start closest to the reference's),
