@@ -1,13 +1,15 @@
 """cpd_sweep beside the distributed reference model of Aarsnes and van de Wouw (2019),
 run in Octave on its own main case (tests/data/reference_atds/README.md says how): natural
-frequencies, the regime of the 30 rpm main case, the cycle frequency of its 20 rpm variant.
+frequencies, the regime of the 30 rpm main case and of its 20 rpm variant, the cycle frequency
+at 20 rpm.
 
 Tolerances and the two known disagreements: docs/validation.md, "Side by side with a
-distributed reference model". The 30 rpm regime check is ``xfail(strict=True)``: the
+distributed reference model". The regime checks are ``xfail(strict=True)``: the
 models disagree there today (measured, explained in the docs), and a change that makes them
 agree turns the test red so that the docs get updated.
 """
 import csv
+import functools
 import json
 import math
 from pathlib import Path
@@ -69,6 +71,7 @@ def test_stored_traces_give_the_stored_metrics(case):
         assert got[key] == pytest.approx(want[key], rel=0.01), key
 
 
+@functools.lru_cache(maxsize=None)
 def run_ours(case, dt):
     """Our run of a reference case: the lumped chain from the ``rolling`` start (the string
     turning at Omega0, the bit about to stick: the built start closest to the reference's),
@@ -95,8 +98,17 @@ def test_20rpm_cycle_frequency():
     frequency (the rotary speed's spectral peak over 80-100 s) to 5 %. Measured -2.0 % at
     this step and at 2.5e-5 s (-8.2 % at 1e-4 s). The frequency is locked to the delay (0.9
     of the blade-passing frequency in both): it checks the regenerative mechanism, not the
-    string's stiffness. The regime is not compared: ours stick-slips only at 1e-4 s (docs)."""
+    string's stiffness. The regime: ``test_20rpm_regime``."""
     ref, ours = run_ours("rpm_20", 5e-5)
     assert ref["regime"] == "stick_slip"
     assert ours["rotary_frequency"] == pytest.approx(ref["rotary_frequency"],
                                                      rel=CYCLE_FREQUENCY_TOLERANCE)
+
+
+@pytest.mark.xfail(strict=True, reason="known disagreement: the reference stick-slips at "
+                   "20 rpm, ours oscillates without sticking at dt <= 5e-5 s (docs/validation.md,"
+                   " side by side)")
+def test_20rpm_regime():
+    """The 20 rpm regime at dt = 5e-5 s (the same at 2.5e-5 s; at 1e-4 s ours sticks)."""
+    ref, ours = run_ours("rpm_20", 5e-5)
+    assert ours["regime"] == ref["regime"]
