@@ -30,6 +30,10 @@ CASE = {"axial_impact_amplitude": 5e3, "torsional_impact_amplitude": 1000.0,
 # heavy bit, bounded chatter: the contact switch H(v_b) fires (v_b < 0 up to 2 % of the time);
 # the bit never sticks (omega_b >= 11 rad/s) and the depth of cut stays positive.
 ELEMENT_LENGTHS = {41: 50.0, 81: 25.0, 161: 12.5, 321: 6.25, 641: 3.125}
+# n_nodes = 1: the CASE's bit alone on the top-drive springs (a lumped one-node string), so
+# that the time per step is the fixed part (bit law, delay history, impacts, summaries, loop)
+ONE_NODE = {"lumped": {"node_mass": [CASE["bit_mass"]], "node_inertia": [CASE["bit_inertia"]],
+                       "element_axial_stiffness": [], "element_torsional_stiffness": []}}
 SIZES = (81, 161, 321)
 
 from report import save_json  # noqa: E402  (benchmarks/ is on sys.path)
@@ -52,8 +56,9 @@ def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None
     from cpd_sweep.numerics.history import history_init, ring_size
     from cpd_sweep.physics.layout import N_DIAG, N_TRACES
 
-    p = make_params(dict(CASE if case is None else case,
-                         element_length=ELEMENT_LENGTHS[n_nodes]))
+    base = CASE if case is None else case
+    p = make_params(dict(base, **ONE_NODE) if n_nodes == 1 else
+                    dict(base, element_length=ELEMENT_LENGTHS[n_nodes]))
     chain = build_chain(p)
     assert chain.n_nodes == n_nodes
     solver = Solver(dt=dt, t_end=n_steps * dt)

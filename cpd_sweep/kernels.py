@@ -14,9 +14,10 @@ from cpd_sweep.numerics.history import history_record
 from cpd_sweep.numerics.jit import njit, njit_loop
 from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
 from cpd_sweep.numerics.slow import slow_samples
+from cpd_sweep.physics.impact import impact_loads
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       N_DIAG)
-from cpd_sweep.physics.rhs import chain_rows, rhs, state_views
+from cpd_sweep.physics.rhs import blade_sector, chain_rows, rhs, state_views
 
 STATUS_OK, STATUS_NON_FINITE = 0, 1
 # A bit state beyond this magnitude (SI) counts as non-finite: the run has diverged, and the
@@ -53,8 +54,8 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     chain : (N_CHAIN_ROWS, n) float64 chain table
     y : (4 n,) float64 initial state, overwritten with the final state
     hist, meta : delay history (``numerics.history``), initialised
-    work : (6, max(4 n, n + N_DIAG)) float64 scratch (RK4 stages, stage state; row 5: element
-        forces, then diagnostics)
+    work : (6, max(4 n, n + N_DIAG)) float64 scratch (RK4 stages, stage state; row 5: unused
+        for the first n (the fused chain loop needs no element-force row), then diagnostics)
     trace : (N_TRACES, n_out) float64, filled at every step ``k`` with ``step0 + k`` a multiple
         of ``stride`` (n_out may be 0); step ``k`` is at ``t = t0 + (step0 + k) dt``
     acc : (acc_length(slow_samples(omega_impact, Fa, Ft, dt)),) float64 accumulator scratch
@@ -64,36 +65,46 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     n = chain.shape[1]
     b = n - 1
     k1, k2, k3, k4, stage = work[0], work[1], work[2], work[3], work[4]
-    f = work[5, :n]
     diag = work[5, n:n + N_DIAG]
     # views made once: the step loop must create none (each costs reference counting)
     rows = chain_rows(chain)
     y_v, stage_v = state_views(y, n), state_views(stage, n)
     k1_v, k2_v, k3_v, k4_v = (state_views(k1, n), state_views(k2, n), state_views(k3, n),
                               state_views(k4, n))
-    dt = p.dt
+    # run constants, read once (the record's fields are memory the loop's stores may alias)
+    dt, half = p.dt, 0.5 * p.dt
+    t0, step0, stride, n_transient = p.t0, p.step0, p.stride, p.n_transient
+    omega0, stick_threshold = p.Omega0, p.stick_threshold
+    sector = blade_sector(p)
     n_out = trace.shape[1]
     col = 0
     status = STATUS_OK
     acc_reset(acc, max(p.n_steps - p.n_transient + 1, 0),
               slow_samples(p.omega_impact, p.Fa, p.Ft, dt))
     for step in range(p.n_steps + 1):
-        t = p.t0 + (p.step0 + step) * dt  # a restart continues the step count exactly
-        rhs(t, y_v, k1_v, p, rows, hist, meta, f, diag)
-        if p.stride > 0 and (p.step0 + step) % p.stride == 0 and col < n_out:
+        t = t0 + (step0 + step) * dt  # a restart continues the step count exactly
+        recorded = stride > 0 and (step0 + step) % stride == 0 and col < n_out
+        # the impact loads once per distinct time of the step (t, t + dt/2, t + dt)
+        fa, ft = impact_loads(p, t)
+        rhs(t, y_v, k1_v, p, rows, hist, meta, diag, fa, ft, sector, recorded)
+        if recorded:
             _record(trace, col, t, y, k1, diag, n)
             col += 1
-        if step >= p.n_transient:
+        if step >= n_transient:
             acc_update(acc, t, k1[n + b], y[n + b], y[3 * n + b], y[b], diag[D_WOB],
-                       diag[D_TOB], p.Omega0, p.stick_threshold)
+                       diag[D_TOB], omega0, stick_threshold)
         if step == p.n_steps:
             break
-        rk4_stage(stage, y, 0.5 * dt, k1)
-        rhs(t + 0.5 * dt, stage_v, k2_v, p, rows, hist, meta, f, diag)
-        rk4_stage(stage, y, 0.5 * dt, k2)
-        rhs(t + 0.5 * dt, stage_v, k3_v, p, rows, hist, meta, f, diag)
+        t_half = t + half
+        fa, ft = impact_loads(p, t_half)
+        rk4_stage(stage, y, half, k1)
+        rhs(t_half, stage_v, k2_v, p, rows, hist, meta, diag, fa, ft, sector, False)
+        rk4_stage(stage, y, half, k2)
+        rhs(t_half, stage_v, k3_v, p, rows, hist, meta, diag, fa, ft, sector, False)
+        t_end = t + dt
+        fa, ft = impact_loads(p, t_end)
         rk4_stage(stage, y, dt, k3)
-        rhs(t + dt, stage_v, k4_v, p, rows, hist, meta, f, diag)
+        rhs(t_end, stage_v, k4_v, p, rows, hist, meta, diag, fa, ft, sector, False)
         th0, om0, u0, v0 = y[2 * n + b], y[3 * n + b], y[b], y[n + b]
         rk4_combine(y, dt, k1, k2, k3, k4)
         if not (abs(y[b]) < BLOW_UP and abs(y[n + b]) < BLOW_UP
@@ -103,7 +114,7 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         history_record(hist, meta, t, dt, th0, om0, u0, v0, y[2 * n + b], y[3 * n + b], y[b],
                        y[n + b])
     if status == STATUS_OK:
-        acc_finalize(acc, p.Omega0, p.a, summary)
+        acc_finalize(acc, omega0, p.a, summary)
     else:  # the time row stays the sample times: a sweep's shared time axis may come from here
         for c in range(col, n_out):
             trace[0, c] = c * p.stride * dt

@@ -137,9 +137,10 @@ def _cell(y0, dy0, y1, dy1, dphi, s):
 
 
 @njit_inline
-def history_lookup(hist, meta, theta):
-    """``(U(theta), T(theta))``: position and time at which the front passed ``theta``."""
-    m = hist.shape[1]
+def history_cell(meta, m, theta):
+    """``(k0, k1, s)``: the ring slots of the grid cell around ``theta`` and the position
+    ``s`` in [0, 1] inside it; a query outside the stored range is clamped to the nearest end
+    and counted in ``meta[M_OUT_OF_RANGE]``."""
     dphi = meta[M_DPHI]
     j_front = int(meta[M_J_FRONT])
     x = theta / dphi
@@ -151,21 +152,45 @@ def history_lookup(hist, meta, theta):
     elif j + 1 > j_front:
         j, s = j_front - 1, 1.0
         meta[M_OUT_OF_RANGE] += 1.0
-    k0 = j & (m - 1)
-    k1 = (j + 1) & (m - 1)
-    u = _cell(hist[H_U, k0], hist[H_DU, k0], hist[H_U, k1], hist[H_DU, k1], dphi, s)
-    t = _cell(hist[H_T, k0], hist[H_DT, k0], hist[H_T, k1], hist[H_DT, k1], dphi, s)
-    return u, t
+    return j & (m - 1), (j + 1) & (m - 1), s
+
+
+@njit_inline
+def history_time(hist, meta, k0, k1, s):
+    """``T`` [s] in the cell ``(k0, k1, s)`` of :func:`history_cell`: the time at which the
+    front passed that angle (needed for the delay ``tau`` only, so only on recorded steps)."""
+    return _cell(hist[H_T, k0], hist[H_DT, k0], hist[H_T, k1], hist[H_DT, k1], meta[M_DPHI], s)
+
+
+@njit_inline
+def history_lookup(hist, meta, theta):
+    """``(U(theta), T(theta))``: position and time at which the front passed ``theta``."""
+    k0, k1, s = history_cell(meta, hist.shape[1], theta)
+    u = _cell(hist[H_U, k0], hist[H_DU, k0], hist[H_U, k1], hist[H_DU, k1], meta[M_DPHI], s)
+    return u, history_time(hist, meta, k0, k1, s)
+
+
+@njit_inline
+def history_deepest_cell(hist, meta, theta, sector, passes):
+    """The deepest (largest) ``U`` among the last ``passes`` passes at ``theta``,
+    ``max_k U(theta - k sector)`` for ``k = 1 .. passes``, and its cell ``(k0, k1, s)`` for
+    :func:`history_time`; the ring must span ``passes + 1`` sectors."""
+    m = hist.shape[1]
+    dphi = meta[M_DPHI]
+    k0, k1, s = history_cell(meta, m, theta - sector)
+    u_best = _cell(hist[H_U, k0], hist[H_DU, k0], hist[H_U, k1], hist[H_DU, k1], dphi, s)
+    for k in range(2, passes + 1):
+        c0, c1, sk = history_cell(meta, m, theta - k * sector)
+        u = _cell(hist[H_U, c0], hist[H_DU, c0], hist[H_U, c1], hist[H_DU, c1], dphi, sk)
+        if u > u_best:
+            u_best, k0, k1, s = u, c0, c1, sk
+    return u_best, k0, k1, s
 
 
 @njit_inline
 def history_lookup_deepest(hist, meta, theta, sector, passes):
-    """The deepest (largest) ``U`` among the last ``passes`` passes at ``theta``:
-    ``max_k U(theta - k sector)`` for ``k = 1 .. passes``, with its ``T``. With one pass this is
-    :func:`history_lookup` at ``theta - sector``; the ring must span ``passes + 1`` sectors."""
-    u_best, t_best = history_lookup(hist, meta, theta - sector)
-    for k in range(2, passes + 1):
-        u, t = history_lookup(hist, meta, theta - k * sector)
-        if u > u_best:
-            u_best, t_best = u, t
-    return u_best, t_best
+    """:func:`history_deepest_cell` with its ``T``: ``(U, T)`` of the deepest of the last
+    ``passes`` passes at ``theta`` (with one pass, :func:`history_lookup` at
+    ``theta - sector``)."""
+    u, k0, k1, s = history_deepest_cell(hist, meta, theta, sector, passes)
+    return u, history_time(hist, meta, k0, k1, s)

@@ -16,6 +16,11 @@ envelope is a step; with ``start = 0, ramp = 0, stop = inf`` it is exactly 1.0 f
 ``t >= 0``, so the load is bit for bit the unscheduled one. Why a ramp: a sine switched on
 abruptly gives the bit a net impulse ``F cos(2 pi f start + phase) / (2 pi f)``; the ramp
 scales it by ``|G(2 pi f ramp)|``, ``G`` the Fourier transform of ``g'`` (docs/model.md).
+
+Cost: :func:`impact_loads` gives both loads at one time; the integration loop calls it once
+per distinct time of an RK4 step (t, t + dt/2, t + dt) and hands the values to every
+right-hand-side call at that time. With equal phases the torsional waveform is the axial one
+(the same ``sin`` of the same argument), so a step costs 3 ``sin`` instead of 8.
 """
 import math
 
@@ -60,3 +65,23 @@ def impact_envelope(t, start, ramp, stop):
 def impact_load(amplitude, kind, omega, phase, envelope, t):
     """The load ``amplitude e w(omega t + phase)`` [N or N m] the right-hand side applies."""
     return amplitude * envelope * waveform(kind, omega * t + phase)
+
+
+@njit
+def impact_loads(p, t):
+    """``(F_a, F_t)`` [N, N m] at time ``t`` [s] for the run record ``p``: each is
+    :func:`impact_load` of its amplitude and phase, bit for bit, and 0.0 for an imposed
+    channel (whose load no equation reads)."""
+    env = impact_envelope(t, p.impact_start, p.impact_ramp, p.impact_stop)
+    fa, ft = 0.0, 0.0
+    w_a = 0.0
+    if p.axial_imposed == 0:
+        w_a = waveform(p.waveform, p.omega_impact * t + p.phase_a)
+        fa = p.Fa * env * w_a
+    if p.torsional_imposed == 0:
+        if p.axial_imposed == 0 and p.phase_t == p.phase_a:
+            w_t = w_a
+        else:
+            w_t = waveform(p.waveform, p.omega_impact * t + p.phase_t)
+        ft = p.Ft * env * w_t
+    return fa, ft

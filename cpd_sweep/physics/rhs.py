@@ -23,13 +23,20 @@ Depth of cut (Eq. 13-14): ``d = u_b(t) - u_b(t - tau)`` with ``theta_b(t) - thet
 2 pi / N``, read from the angle-indexed history (``numerics.history``) at every call, RK4 stages
 included. ``tau`` itself is ``t - T(theta_b - 2 pi / N)``. With ``delay_rule = "deepest_cut"`` the
 reference is the deepest of the last ``deepest_cut_passes`` blade paths at the bit's angle.
+
+Cost (benchmarks/README.md, profile): :func:`rhs` takes the impact loads and the blade sector
+``2 pi / N`` from its caller, which evaluates the loads once per distinct time of a step
+(``physics.impact.impact_loads``) and the sector once per run; ``tau`` (the history's time
+row) is interpolated only when asked for (``want_tau``, the recorded steps); each chain
+channel is one fused pass (:func:`chain_acceleration_fused`). :func:`rhs_at` is the plain
+call that does all of it itself, bit for bit the same.
 """
 import math
 
-from cpd_sweep.numerics.history import history_lookup_deepest
+from cpd_sweep.numerics.history import history_deepest_cell, history_time
 from cpd_sweep.numerics.jit import njit, njit_inline
 from cpd_sweep.physics.bit_rock import bit_rock_force, karnopp_direction
-from cpd_sweep.physics.impact import impact_envelope, impact_load
+from cpd_sweep.physics.impact import impact_loads
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
                                       ROW_DRAG_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
@@ -51,6 +58,27 @@ def chain_acceleration(x, xd, inv_m, k, c, load, top_load, bit_load, f, out):
     for i in range(1, n - 1):
         out[i] = (f[i] - f[i - 1] + load[i]) * inv_m[i]
     out[n - 1] = (bit_load - f[n - 2] + load[n - 1]) * inv_m[n - 1]
+
+
+@njit_inline
+def chain_acceleration_fused(x, xd, inv_m, k, c, load, top_load, bit_load, out, dx):
+    """:func:`chain_acceleration` in one pass, bit for bit: each element force is computed
+    once and carried to the next node in a register, and ``dx = xd`` (the kinematic half of
+    the derivative) is copied in the same loop."""
+    n = x.size
+    dx[0] = xd[0]
+    if n == 1:
+        out[0] = (top_load + bit_load + load[0]) * inv_m[0]
+        return
+    f_prev = k[0] * (x[1] - x[0]) + c[0] * (xd[1] - xd[0])
+    out[0] = (f_prev + top_load + load[0]) * inv_m[0]
+    for i in range(1, n - 1):
+        dx[i] = xd[i]
+        f_i = k[i] * (x[i + 1] - x[i]) + c[i] * (xd[i + 1] - xd[i])
+        out[i] = (f_i - f_prev + load[i]) * inv_m[i]
+        f_prev = f_i
+    dx[n - 1] = xd[n - 1]
+    out[n - 1] = (bit_load - f_prev + load[n - 1]) * inv_m[n - 1]
 
 
 @njit_inline
@@ -93,24 +121,36 @@ def chain_rows(chain):
 
 
 @njit_inline
-def rhs(t, x, dx, p, rows, hist, meta, f, diag):
+def blade_sector(p):
+    """The angle between blades ``2 pi / N`` [rad]: the delay's angular lag (a run constant)."""
+    return 2.0 * math.pi / p.N
+
+
+@njit_inline
+def rhs_at(t, x, dx, p, rows, hist, meta, diag):
+    """:func:`rhs` at time ``t`` with everything it takes from its caller computed here: the
+    impact loads, the blade sector and ``tau``."""
+    fa, ft = impact_loads(p, t)
+    rhs(t, x, dx, p, rows, hist, meta, diag, fa, ft, blade_sector(p), True)
+
+
+@njit_inline
+def rhs(t, x, dx, p, rows, hist, meta, diag, fa, ft, sector, want_tau):
     """Right-hand side ``dx = f(t, x)``: ``x`` and ``dx`` are :func:`state_views` tuples and
-    ``rows`` is :func:`chain_rows`; writes the weight and torque on bit, depth of cut, delay,
-    hook load and surface torque into ``diag``."""
+    ``rows`` is :func:`chain_rows`; ``fa`` [N] and ``ft`` [N m] are the impact loads at ``t``
+    (``physics.impact.impact_loads``), ``sector`` is :func:`blade_sector`. Writes the weight
+    and torque on bit, depth of cut, hook load and surface torque into ``diag``, and the
+    delay ``tau`` [s] if ``want_tau`` (else ``diag[D_TAU]`` keeps its value)."""
     u, v, th, om = x
     du, dv, dth, dom = dx
     n = u.size
     b = n - 1
     # the surface under the bit: the previous blade's path (the paper's rule, passes = 1) or
     # the deepest of the last `passes` blade paths (the hole bottom after a bounce)
-    u_prev, t_prev = history_lookup_deepest(hist, meta, th[b], 2.0 * math.pi / p.N, p.passes)
+    u_prev, k0, k1, s = history_deepest_cell(hist, meta, th[b], sector, p.passes)
     doc = u[b] - u_prev
     hook = p.k0a * (u[0] - p.V0 * t) + p.c0a * (v[0] - p.V0)
     surface_torque = p.k0t * (p.Omega0 * t - th[0]) + p.c0t * (p.Omega0 - om[0])
-    env = impact_envelope(t, p.impact_start, p.impact_ramp, p.impact_stop)
-    ft = 0.0
-    if p.torsional_imposed == 0:
-        ft = impact_load(p.Ft, p.waveform, p.omega_impact, p.phase_t, env, t)
     wob, tob = 0.0, 0.0
     if p.law == 1:
         omega_law, t_app, held = om[b], 0.0, False
@@ -131,27 +171,27 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
     diag[D_WOB] = wob
     diag[D_TOB] = tob
     diag[D_DOC] = doc
-    diag[D_TAU] = t - t_prev
+    if want_tau:
+        diag[D_TAU] = t - history_time(hist, meta, k0, k1, s)
     diag[D_HOOK] = hook
     diag[D_SURFACE_TORQUE] = surface_torque
 
-    for i in range(n):
-        du[i] = v[i]
-        dth[i] = om[i]
     if p.axial_imposed == 1:
         for i in range(n):
+            du[i] = v[i]
             dv[i] = 0.0
     else:
-        fa = impact_load(p.Fa, p.waveform, p.omega_impact, p.phase_a, env, t)
-        chain_acceleration(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
-                           rows[ROW_WEIGHT], -hook, fa - wob, f, dv)
+        chain_acceleration_fused(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
+                                 rows[ROW_WEIGHT], -hook, fa - wob, dv, du)
         if p.drag == 1:
             add_drag(v, rows[ROW_INV_MASS], rows[ROW_DRAG_AXIAL], dv)
     if p.torsional_imposed == 1:
         for i in range(n):
+            dth[i] = om[i]
             dom[i] = 0.0
     else:
-        chain_acceleration(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION],
-                           rows[ROW_C_TORSION], rows[ROW_ZERO], surface_torque, ft - tob, f, dom)
+        chain_acceleration_fused(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION],
+                                 rows[ROW_C_TORSION], rows[ROW_ZERO], surface_torque, ft - tob,
+                                 dom, dth)
         if p.drag == 1:
             add_drag(om, rows[ROW_INV_INERTIA], rows[ROW_DRAG_TORSION], dom)
