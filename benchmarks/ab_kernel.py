@@ -12,9 +12,10 @@ steps, so the load of the shared machine falls on both alike; it reports the p10
 median of the rounds in ns per step, and from the p10s the fixed part (``n = 1``), the part
 per node ``(t(n) - t(1)) / (n - 1)`` and the ns per state per step.
 
-Instructions (``--callgrind``): for each checkout and size, ``valgrind --tool=callgrind`` of a
-fresh process running ``s1`` and, separately, ``s2`` steps (cached kernels); the difference of
-the two totals over ``s2 - s1`` is the instructions per step, import and set-up cancelling.
+Instructions (``--callgrind``): per checkout, one process under ``valgrind --tool=callgrind``
+that counts only its kernel runs of ``s1`` and ``s2`` steps at each size; the difference over
+``s2 - s1`` is the instructions per step (the set-up in each run cancels). Valgrind has no
+AVX-512, so these kernels are built for an AVX2 CPU (``CG_CPU``), unlike the timed ones.
 """
 from __future__ import annotations
 
@@ -45,10 +46,27 @@ for line in sys.stdin:
 """
 
 _COUNT = """
-import sys; sys.path.insert(0, %(here)r)
+import ctypes, sys; sys.path.insert(0, %(here)r)
 from bench_kernel import prepared_run
-prepared_run(%(n)d, %(steps)d)()
+cg = ctypes.CDLL(%(lib)r)
+runs = {(n, s): prepared_run(n, s) for n in %(sizes)r for s in %(steps)r}
+for run in runs.values():
+    run()  # load the cached kernels, warm up
+for (n, s), run in runs.items():
+    cg.cg_begin()
+    run()
+    cg.cg_end(("n%%d_s%%d" %% (n, s)).encode())
 """
+_CG_C = r"""
+#include <valgrind/callgrind.h>
+void cg_begin(void) { CALLGRIND_START_INSTRUMENTATION; CALLGRIND_ZERO_STATS; }
+void cg_end(const char *tag) { CALLGRIND_DUMP_STATS_AT(tag); CALLGRIND_STOP_INSTRUMENTATION; }
+"""
+# valgrind has no AVX-512: the counted kernels are built for an AVX2 CPU, natively first (into
+# their own cache) so that nothing compiles under valgrind
+CG_CPU = {"NUMBA_CPU_NAME": "haswell", "NUMBA_CPU_FEATURES": (
+    "+64bit,+avx,+avx2,+bmi,+bmi2,+cmov,+cx16,+f16c,+fma,+fxsr,+lzcnt,+mmx,+movbe,+popcnt,"
+    "+sse,+sse2,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave")}
 
 
 def _env(root: str, cache: str) -> dict:
@@ -109,25 +127,39 @@ def summarise(times: dict, steps: int) -> dict:
     return out
 
 
-def instructions(root: str, n: int, steps: int, cache: str) -> int:
-    """Instructions of a fresh process that runs ``steps`` steps at ``n`` nodes (callgrind)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out",
-               sys.executable, "-c", _COUNT % {"here": HERE, "n": n, "steps": steps}]
-        proc = subprocess.run(cmd, env=_env(root, cache), capture_output=True, text=True,
-                              cwd=root)
-    found = re.findall(r"Collected\s*:\s*(\d+)", proc.stderr)
-    if proc.returncode != 0 or not found:
-        raise RuntimeError(f"callgrind failed for {root} n={n}: {proc.stderr[-2000:]}")
-    return int(found[-1])
-
-
 def per_step_instructions(roots, sizes, caches, s1=1000, s2=11000) -> dict:
-    """``{root: {n: instructions per step}}`` from the difference of two runs."""
+    """``{root: {n: instructions per step}}``: callgrind instruments only the kernel runs
+    (``--instr-atstart=no``, switched on around each run by client requests from a small C
+    helper); the difference of the ``s2`` and ``s1`` step runs over ``s2 - s1``."""
     out = {}
-    for root, cache in zip(roots, caches):
-        out[root] = {n: (instructions(root, n, s2, cache) - instructions(root, n, s1, cache))
-                     / (s2 - s1) for n in sizes}
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = os.path.join(tmp, "cg.so")
+        with open(os.path.join(tmp, "cg.c"), "w") as fh:
+            fh.write(_CG_C)
+        subprocess.run(["gcc", "-O1", "-shared", "-fPIC", "-o", lib, os.path.join(tmp, "cg.c")],
+                       check=True)
+        code = _COUNT % {"here": HERE, "lib": lib, "sizes": tuple(sizes), "steps": (s1, s2)}
+        for i, (root, cache) in enumerate(zip(roots, caches)):
+            env = dict(_env(root, cache + "_avx2"), **CG_CPU)
+            # natively first (client requests are no-ops outside valgrind): fills the cache
+            subprocess.run([sys.executable, "-c", code], env=env, cwd=root, check=True)
+            prefix = os.path.join(tmp, f"cg{i}.out")
+            proc = subprocess.run(["valgrind", "--tool=callgrind", "--instr-atstart=no",
+                                   f"--callgrind-out-file={prefix}", sys.executable, "-c", code],
+                                  env=env, cwd=root, capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"callgrind failed for {root}: {proc.stderr[-2000:]}")
+            totals = {}
+            for name in os.listdir(tmp):
+                if name.startswith(f"cg{i}.out."):
+                    with open(os.path.join(tmp, name)) as fh:
+                        text = fh.read()
+                    tag = re.search(r"^desc: Trigger: Client Request: (\S+)", text, re.M)
+                    tot = re.search(r"^(?:totals|summary): (\d+)", text, re.M)
+                    if tag and tot:
+                        totals[tag.group(1)] = int(tot.group(1))
+            out[root] = {n: (totals[f"n{n}_s{s2}"] - totals[f"n{n}_s{s1}"]) / (s2 - s1)
+                         for n in sizes}
     return out
 
 

@@ -1,13 +1,19 @@
 """The machine's limits and how close the kernel comes to them.
 
-- L1-resident triad ``a[i] = b[i] + s c[i]`` in numba, with the kernel's own JIT flags
-  (no fastmath, so no FMA contraction, like the kernel), on three arrays of 512 doubles
-  (12 KiB, well inside a 48 KiB L1d), repeated: bytes moved per second, counting 2 loads and
-  1 store of 8 bytes per element.
-- DGEMM flop rate: numpy matmul of 1000 x 1000 on one thread (a subprocess with the BLAS
-  thread variables set to 1), ``2 n^3`` flops per product.
-- The traffic and arithmetic of one RK4 step of ``cpd_sweep.kernels.integrate``, counted from
-  the code per state variable (below), and the bounds they imply.
+- The issue-port bound of the counted work: the loads, stores and flops of one RK4 step of
+  ``cpd_sweep.kernels.integrate``, counted from the code per state variable (below), in vectors
+  of the width the compiled kernel uses (read from its assembly: ymm 4 doubles, zmm 8), spread
+  over the load, store and floating-point ports and the issue width of the core (``PORTS``,
+  per LLVM CPU name), at the clock measured by a dependent chain of additions of known latency.
+  No loop can beat it; it ignores latencies, dependences and loop overhead.
+- The practical bound of today's loop structure: every short loop of one step (the fused
+  chain pass per channel and rhs call, the RK4 stages, the combine) timed alone, L1-resident
+  and hot, at 81 nodes; their sum per state is what the step would cost with nothing else
+  (bit law, history, impacts, summaries) and no overlap between loops.
+- L1-resident triad ``a[i] = b[i] + s c[i]`` in numba (2 loads, 1 store of 8 B per element)
+  and single-thread DGEMM (numpy matmul of 1000 x 1000, a subprocess with one BLAS thread):
+  the machine's streaming and flop rates, reported for scale. The triad rate is not a bound of
+  the kernel (it mixes loads and stores in one fixed ratio; the kernel's loops do not).
 
     python benchmarks/bench_limits.py [--json FILE]
 """
@@ -15,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
 import sys
 import time
@@ -23,18 +30,32 @@ import numba
 import numpy as np
 
 from cpd_sweep.numerics.jit import JIT_FLAGS
+from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
+from cpd_sweep.physics.rhs import chain_acceleration_fused
 
 # Loads, stores and flops per node of one chain channel (2 of the 4 n states) in one call of
 # physics.rhs.rhs, as written (each array element read in the code counts once per read; the
-# vectorised loops read x[i] and x[i + 1] as two separate loads):
-#   du[i] = v[i]                                     1 load, 1 store
-#   f[i] = k[i] (x[i+1] - x[i]) + c[i] (xd[i+1] - xd[i])  6 loads, 1 store, 5 flops
-#   out[i] = (f[i] - f[i-1] + load[i]) inv_m[i]      4 loads, 1 store, 3 flops
-RHS_PER_NODE_CHANNEL = {"loads": 11, "stores": 3, "flops": 8}
+# vectorised loops read x[i] and x[i + 1] as two separate loads). One fused pass
+# (rhs.chain_acceleration_fused): the element force stays in a register and dx[i] = xd[i]
+# reuses the load of xd[i]:
+#   dx[i] = xd[i]                                          1 store
+#   f_i = k[i] (x[i+1] - x[i]) + c[i] (xd[i+1] - xd[i])    6 loads, 5 flops
+#   out[i] = (f_i - f_prev + load[i]) inv_m[i]             2 loads, 1 store, 3 flops
+RHS_PER_NODE_CHANNEL = {"loads": 8, "stores": 2, "flops": 8}
 # numerics.rk4, per state: rk4_stage (3 per step) out = y + h k: 2 loads, 1 store, 2 flops;
 # rk4_combine (1 per step) y += c (k1 + 2 (k2 + k3) + k4): 5 loads, 1 store, 6 flops.
 STAGE = {"loads": 2, "stores": 1, "flops": 2}
 COMBINE = {"loads": 5, "stores": 1, "flops": 6}
+# Per cycle: vector loads, vector stores, vector floating-point operations (add or multiply;
+# fastmath is off, so no FMA), fused-domain uops issued; latency of a dependent FP add
+# (cycles). From the vendors' optimisation manuals (Intel Sunny Cove / Cypress Cove; AMD
+# Zen 4 at 256 bits); "default" is a Skylake-class core.
+PORTS = {
+    "rocketlake": {"loads": 2, "stores": 1, "fp": 2, "issue": 5, "add_latency": 4},
+    "icelake-server": {"loads": 2, "stores": 1, "fp": 2, "issue": 5, "add_latency": 4},
+    "znver4": {"loads": 3, "stores": 2, "fp": 4, "issue": 6, "add_latency": 3},
+    "default": {"loads": 2, "stores": 1, "fp": 2, "issue": 4, "add_latency": 4},
+}
 
 from report import print_and_save  # noqa: E402  (benchmarks/ is on sys.path)
 
@@ -47,7 +68,7 @@ def step_counts() -> dict:
         per_state[key] = 4 * rhs + 3 * STAGE[key] + COMBINE[key]
     per_state["bytes"] = 8 * (per_state["loads"] + per_state["stores"])
     per_state["note"] = ("O(n) part only; the per-step fixed work (delay lookup x4, history "
-                         "record, bit law x4, 8 sin, summary accumulators) is extra")
+                         "record, bit law x4, 3 to 6 sin, summary accumulators) is extra")
     return per_state
 
 
@@ -99,28 +120,136 @@ def dgemm_rate(n: int = 1000) -> dict:
     return {"n": n, "flops_per_s": float(out.stdout.strip().splitlines()[-1]), "threads": 1}
 
 
-def bounds(counts: dict, triad: dict, dgemm: dict) -> dict:
-    """Lower bounds in ns per state per step from L1 bandwidth and from the flop rate."""
-    bw = counts["bytes"] / triad["bytes_per_s"] * 1e9
-    fl = counts["flops"] / dgemm["flops_per_s"] * 1e9
-    return {"l1_bound_ns_per_state_step": bw, "flop_bound_ns_per_state_step": fl,
-            "bound_ns_per_state_step": max(bw, fl),
-            "binding": "L1 bandwidth" if bw >= fl else "flops"}
+@numba.njit(**JIT_FLAGS)
+def _add_chain(x, y, reps):
+    """``reps`` dependent additions (no fastmath: they cannot be reassociated)."""
+    for _ in range(reps):
+        x = x + y
+        x = x + y
+        x = x + y
+        x = x + y
+    return x
 
 
-def percent_of_bound(bound_ns: float, measured_ns: float) -> float:
-    """Share of the bound reached: 100 % means running at the bound."""
-    return 100.0 * bound_ns / measured_ns
+def clock_ghz(cpu: str, reps: int = 100_000, repeats: int = 101) -> dict:
+    """The core clock from a dependent chain of FP additions of known latency (``PORTS``):
+    cycles per ns. The fastest of many short repeats (each well under a scheduler time
+    slice; a slowed repeat only lowers the estimate)."""
+    _add_chain(0.0, 1e-300, 10)
+    best = min(_timed(_add_chain, 0.0, 1e-300, reps) for _ in range(repeats))
+    lat = PORTS.get(cpu, PORTS["default"])["add_latency"]
+    return {"ghz": 4 * reps * lat / (best * 1e9), "add_latency_cycles": lat}
+
+
+def _timed(fn, *args):
+    start = time.perf_counter()
+    fn(*args)
+    return time.perf_counter() - start
+
+
+def vector_width() -> dict:
+    """Doubles per vector in the compiled chain pass (the kernel's own inner loop, with the
+    kernel's flags, compiled here uncached so that its assembly is at hand): 8 if it uses zmm
+    registers more than ymm, 4 if ymm, 2 (xmm) otherwise."""
+    fresh = numba.njit(**dict(JIT_FLAGS, cache=False))(_chain_loop.py_func)
+    a = np.zeros(8)
+    fresh(a, a, a, a, a, a, a, a, 1)
+    asm = "\n".join(fresh.inspect_asm().values())
+    zmm, ymm = len(re.findall(r"%zmm", asm)), len(re.findall(r"%ymm", asm))
+    width = 8 if zmm > ymm else 4 if ymm else 2
+    return {"doubles": width, "zmm_uses": zmm, "ymm_uses": ymm}
+
+
+def port_bound(counts: dict, cpu: str, width: int, ghz: float) -> dict:
+    """ns per state per step if every vector load, store and flop of ``counts`` issued at the
+    port limits of ``PORTS[cpu]`` with ``width`` doubles per vector, and which port binds."""
+    ports = PORTS.get(cpu, PORTS["default"])
+    cycles = {key: counts[key] / (width * ports[key if key != "flops" else "fp"])
+              for key in ("loads", "stores", "flops")}
+    cycles["issue"] = (counts["loads"] + counts["stores"] + counts["flops"]) / (width
+                                                                                * ports["issue"])
+    binding = max(cycles, key=cycles.get)
+    return {"cpu": cpu if cpu in PORTS else f"{cpu} (as default)", "ports": ports,
+            "cycles_per_state": cycles, "binding": binding,
+            "ns_per_state_step": cycles[binding] / ghz}
+
+
+@numba.njit(**JIT_FLAGS)
+def _chain_loop(x, xd, inv_m, k, c, load, out, dx, reps):
+    s = 1.0
+    for _ in range(reps):
+        chain_acceleration_fused(x, xd, inv_m, k, c, load, s, -s, out, dx)
+        s = -s
+    return out[0]
+
+
+@numba.njit(**JIT_FLAGS)
+def _stage_loop(out, y, k, reps):
+    h = 1e-4
+    for _ in range(reps):
+        rk4_stage(out, y, h, k)
+        h = -h
+    return out[0]
+
+
+@numba.njit(**JIT_FLAGS)
+def _combine_loop(y, k1, k2, k3, k4, reps):
+    h = 1e-4
+    for _ in range(reps):
+        rk4_combine(y, h, k1, k2, k3, k4)
+        h = -h
+    return y[0]
+
+
+def isolated_loops(n: int = 81, reps: int = 20_000, repeats: int = 9) -> dict:
+    """Each short loop of one RK4 step alone, hot and L1-resident, at ``n`` nodes: ns per call
+    (median of ``repeats``) and their sum per state per step, 8 fused chain passes (2 channels
+    x 4 rhs calls), 3 stages and 1 combine: the practical bound of the loop structure."""
+    rng = np.random.default_rng(0)
+    v = [rng.uniform(0.5, 1.5, n) for _ in range(6)]
+    out, dx = np.zeros(n), np.zeros(n)
+    y, k = rng.uniform(size=4 * n), [rng.uniform(size=4 * n) for _ in range(4)]
+    stage = np.zeros(4 * n)
+    cases = {"chain pass (one channel)": (_chain_loop, (*v, out, dx)),
+             "rk4 stage": (_stage_loop, (stage, y, k[0])),
+             "rk4 combine": (_combine_loop, (y, *k))}
+    ns = {}
+    for name, (fn, args) in cases.items():
+        fn(*args, 10)
+        ns[name] = float(np.median([_timed(fn, *args, reps) for _ in range(repeats)])) / reps * 1e9
+    per_step = 8 * ns["chain pass (one channel)"] + 3 * ns["rk4 stage"] + ns["rk4 combine"]
+    return {"nodes": n, "ns_per_call": ns, "ns_per_step": per_step,
+            "ns_per_state_step": per_step / (4 * n)}
+
+
+def bounds(counts: dict, ports: dict, loops: dict, dgemm: dict) -> dict:
+    """The two bounds in ns per state per step: the port count (no loop beats it) and the
+    sum of the isolated loops (the practical bound of today's loops); the DGEMM flop rate's
+    bound for scale."""
+    return {"port_bound_ns_per_state_step": ports["ns_per_state_step"],
+            "port_binding": ports["binding"],
+            "loops_bound_ns_per_state_step": loops["ns_per_state_step"],
+            "flop_rate_bound_ns_per_state_step": counts["flops"] / dgemm["flops_per_s"] * 1e9}
+
+
+def limits() -> dict:
+    """Every measurement of this module (the run suite's "limits" section)."""
+    import llvmlite.binding as llvm
+    cpu = llvm.get_host_cpu_name()
+    counts, triad, dgemm = step_counts(), triad_bandwidth(), dgemm_rate()
+    width, clock = vector_width(), clock_ghz(cpu)
+    ports = port_bound(counts, cpu, width["doubles"], clock["ghz"])
+    loops = isolated_loops()
+    return {"counts": counts, "triad": triad, "dgemm": dgemm, "vector": width,
+            "clock": clock, "ports": ports, "loops": loops,
+            "bounds": bounds(counts, ports, loops, dgemm)}
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    counts, triad, dgemm = step_counts(), triad_bandwidth(), dgemm_rate()
-    result = {"counts": counts, "triad": triad, "dgemm": dgemm,
-              "bounds": bounds(counts, triad, dgemm)}
-    return print_and_save(result, args.json)
+    return print_and_save(limits(), args.json)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -32,6 +33,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sanity  # noqa: E402  (benchmarks/)
 
 SWEEP = """
 [sweep]
@@ -141,21 +145,39 @@ def main(argv=None) -> dict:
         "repeats": args.repeats, "medians": med, "sweeps": {str(w): r for w, r in rows.items()},
         "per_repeat": reps,
     }
+    ceiling = n / math.ceil(n / 2)  # 15 equal points on 2 workers: 15/8
+    flags = {"repeats": sanity.too_few_repeats(args.repeats),
+             "speedup": sanity.first(sanity.above_ceiling(med["speedup"], ceiling),
+                                     sanity.above_ceiling(med["speedup"], med["ceiling"] or None,
+                                                          "speed-up over the machine's")),
+             "overhead": sanity.negative(med["overhead"]),
+             "overhead_write": sanity.negative(med["overhead_write"], "overhead with the write"),
+             "dask_journal": sanity.negative(med["dask_journal"], "dask + journal overhead")}
+    result["flags"] = {k: v for k, v in flags.items() if v}
     k_mean = med["kernel_sum"] / n
+    reps_text = (f"medians of {args.repeats} interleaved repeats" if not flags["repeats"]
+                 else f"FLAGGED: {flags['repeats']}")
     print(f"fig11-sized grid: {n} points x {args.t_end:g} s simulated, 81 nodes, dt 1e-4; "
-          f"scheduler {args.scheduler}; medians of {args.repeats} interleaved repeats")
+          f"scheduler {args.scheduler}; {reps_text}")
     print(f"kernel (run_point in-process): {k_mean * 1e3:.1f} ms per point")
     print("| workers | chunk | compute s | points/s | cluster start s | final write s |")
     print("|---|---|---|---|---|---|")
     for w, r in rows.items():
         print(f"| {w} | {r['chunk_size']} | {r['compute']:.3f} | {n / r['compute']:.2f} | "
               f"{r['cluster_start']:.2f} | {r['write']:.3f} |")
-    print(f"\nspeed-up on 2 workers: {med['speedup']:.3f}x (target >= 1.8; ceiling 15/8 = 1.875 "
-          f"for 15 equal points; two plain processes on this machine: {med['ceiling']:.2f}x)")
-    print(f"orchestrator overhead (1 worker, compute vs in-process run_point): "
-          f"{100 * med['overhead']:.2f} %, with the final write {100 * med['overhead_write']:.2f}"
-          f" % (target < 2 %); of it dask + journal (compute vs run_point inside the worker): "
-          f"{100 * med['dask_journal']:.2f} %")
+
+    def shown(key, text):
+        return f"FLAGGED ({flags[key]})" if flags[key] else text
+
+    speedup = shown("speedup", f"{med['speedup']:.3f}x")
+    print(f"\nspeed-up on 2 workers: {speedup} "
+          f"(target >= 1.8; ceiling {n}/{math.ceil(n / 2)} = {ceiling:.3f} for {n} equal points; "
+          f"two plain processes on this machine: {med['ceiling']:.2f}x)")
+    print("orchestrator overhead (1 worker, compute vs in-process run_point): "
+          + shown("overhead", f"{100 * med['overhead']:.2f} %") + ", with the final write "
+          + shown("overhead_write", f"{100 * med['overhead_write']:.2f} %")
+          + " (target < 2 %); of it dask + journal (compute vs run_point inside the worker): "
+          + shown("dask_journal", f"{100 * med['dask_journal']:.2f} %"))
     path = Path(args.json or Path(__file__).parent / "results" / "bench_sweep.json")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2))

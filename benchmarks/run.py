@@ -35,6 +35,7 @@ import bench_kernel  # noqa: E402
 import bench_limits  # noqa: E402
 import bench_peers  # noqa: E402
 import bench_scaling  # noqa: E402
+import sanity  # noqa: E402
 from common import machine_info  # noqa: E402
 
 GATES = {
@@ -99,12 +100,7 @@ def run_sections(quick: bool) -> dict:
     rtol = bench_peers.matched_rtol(res["accuracy"]) if "error" not in res["accuracy"] \
         else 1e-7
     section("full_case", lambda: bench_peers.full_case(quick, res["kernel"], rtol))
-    section("limits", lambda: {"counts": bench_limits.step_counts(),
-                               "triad": bench_limits.triad_bandwidth(),
-                               "dgemm": bench_limits.dgemm_rate()})
-    if "error" not in res["limits"]:
-        lim = res["limits"]
-        lim["bounds"] = bench_limits.bounds(lim["counts"], lim["triad"], lim["dgemm"])
+    section("limits", bench_limits.limits)
     section("scaling", lambda: bench_scaling.element_length_scaling(quick))
     section("memory", lambda: bench_scaling.memory(quick))
     section("sweep", lambda: sweep_bench(quick))
@@ -147,6 +143,45 @@ def _f(x, fmt="{:.3g}"):
     return "n/a" if x is None else fmt.format(x)
 
 
+def flags(res: dict, previous: dict | None = None) -> dict:
+    """Figures of this run that cannot be right (``sanity``), keyed by where they are shown:
+    ``{key: reason}``. ``previous``: the last run of the same mode, for figures that moved
+    more than ``sanity.DRIFT_FACTOR``."""
+    out = {}
+    kern = res.get("kernel") if isinstance(res.get("kernel"), list) else []
+    bound = res.get("limits", {}).get("bounds", {}).get("port_bound_ns_per_state_step")
+    for r in kern:
+        out[f"kernel/{r['nodes']}"] = sanity.first(
+            sanity.too_few_repeats(r["repeats"]), sanity.unresolved_time(r["median_s"]),
+            sanity.beats_bound(r["ns_per_state_step"], bound, "port bound"))
+    fit = res.get("kernel_fit")
+    if fit:
+        out["kernel_fit"] = sanity.beats_bound(fit["ns_per_state_step_marginal"], bound,
+                                               "port bound")
+    prev_rows = {(r["method"], r["nodes"]): r for r in
+                 ((previous or {}).get("full_case") or {}).get("rows", [])}
+    for r in (res.get("full_case") or {}).get("rows", []):
+        key = f"full_case/{r['method']}/{r['nodes']}"
+        old = prev_rows.get((r["method"], r["nodes"]), {})
+        if r["method"] == "numpy RK4":
+            out[key] = sanity.first(sanity.unresolved_time(r["ns_per_step"] * 1e-9),
+                                    sanity.drifted(r.get("speedup"), old.get("speedup"),
+                                                   "ratio"))
+        else:
+            out[key] = sanity.first(
+                sanity.unresolved_time(r["seconds"]),
+                sanity.stopped_early(r["finished"], r["seconds"], r["budget_s"],
+                                     r.get("message")),
+                None if r["simulated_s"] else "simulated nothing",
+                sanity.drifted(r.get("speedup_vs_auto"), old.get("speedup_vs_auto"), "ratio"))
+    for r in (res.get("accuracy") or {}).get("rows", []):
+        out[f"accuracy/{r['method']}/{r['setting']}"] = sanity.unresolved_time(r["seconds"])
+    sw = (res.get("sweep") or {}).get("result") or {}
+    for k, why in (sw.get("flags") or {}).items():
+        out[f"sweep/{k}"] = why
+    return {k: v for k, v in out.items() if v}
+
+
 def report(res: dict) -> str:
     """The markdown tables of one run."""
     m = res["machine"]
@@ -158,20 +193,27 @@ def report(res: dict) -> str:
            f"scipy {m.get('scipy')}, jitcdde {m.get('jitcdde')}, {m.get('gcc')}. "
            f"Load average at start {m.get('load_average')}.", ""]
     lim = res.get("limits", {})
-    bound = lim.get("bounds", {}).get("bound_ns_per_state_step")
+    bd = lim.get("bounds", {})
+    bound = bd.get("port_bound_ns_per_state_step")
+    loops = bd.get("loops_bound_ns_per_state_step")
+    flagged = res.get("flags", {})
     c = res.get("compile", {})
     out += ["### 1. Our kernel, full model (CASE of bench_kernel.py, dt = 1e-4 s)",
             f"Import + compile in a fresh process: cold cache {_f(c.get('compile_cold_s'))} s, "
             f"cached {_f(c.get('compile_cached_s'))} s.", "",
-            "| nodes | states | steps/s | ns/step | ns/state/step (median) | % of L1 bound |",
-            "|---|---|---|---|---|---|"]
+            "| nodes | states | steps/s | ns/step | ns/state/step (median) | x port bound | "
+            "x sum of isolated loops |", "|---|---|---|---|---|---|---|"]
     for r in res.get("kernel", []) if isinstance(res.get("kernel"), list) else []:
-        pct = bench_limits.percent_of_bound(bound, r["ns_per_state_step"]) if bound else None
+        why = flagged.get(f"kernel/{r['nodes']}")
+        if why:
+            out.append(f"| {r['nodes']} | {r['states']} | FLAGGED: {why} | | | | |")
+            continue
+        ns = r["ns_per_state_step"]
         out.append(f"| {r['nodes']} | {r['states']} | {r['steps_per_s']:.3g} | "
-                   f"{r['ns_per_step']:.0f} | {r['ns_per_state_step']:.2f} | "
-                   f"{_f(pct, '{:.0f} %')} |")
+                   f"{r['ns_per_step']:.0f} | {ns:.2f} | {_f(bound and ns / bound, '{:.2f}')} | "
+                   f"{_f(loops and ns / loops, '{:.2f}')} |")
     fit = res.get("kernel_fit")
-    if fit:
+    if fit and not flagged.get("kernel_fit"):
         out += ["", f"Fit ns/step = a + b nodes over the L1-resident sizes {fit['sizes']}: "
                 f"fixed a = {fit['fixed_ns_per_step']:.0f} ns "
                 f"per step (bit law, delay, impacts, summaries), b = {fit['ns_per_node_step']:.2f}"
@@ -222,27 +264,39 @@ def report(res: dict) -> str:
                            f"extrapolated) | {r['nodes']} | ns/step | {r['ns_per_step']:.0f} | "
                            f"{_f(r.get('ours_ns_per_step'), '{:.0f}')} | "
                            f"{_f(r.get('speedup'), '{:.0f}x')} |")
+            elif flagged.get(f"full_case/{r['method']}/{r['nodes']}"):
+                why = flagged[f"full_case/{r['method']}/{r['nodes']}"]
+                out.append(f"| {r['method']} rtol {r['rtol']:g} (budget {r['budget_s']:.0f} s) "
+                           f"| {r['nodes']} | wall s per simulated s | FLAGGED: {why} | | |")
             else:
                 out.append(f"| {r['method']} rtol {r['rtol']:g} (budget {r['budget_s']:.0f} s: "
-                           f"{r['simulated_s']:.3f} s simulated in {r['seconds']:.0f} s wall) | "
+                           f"{r['simulated_s']:.3g} s simulated in {r['seconds']:.3g} s wall) | "
                            f"{r['nodes']} | "
                            f"wall s per simulated s | {_f(r.get('wall_per_simulated_s'))} | "
                            f"{fc['ours_wall_per_simulated_s_auto']:.2g} (dt auto "
                            f"{fc['dt_auto']:g}) | {_f(r.get('speedup_vs_auto'), '{:.2g}x')} |")
     if "counts" in lim:
-        cn, tr, dg, bd = lim["counts"], lim["triad"], lim["dgemm"], lim.get("bounds", {})
+        cn, tr, dg, pt, lp = lim["counts"], lim["triad"], lim["dgemm"], lim["ports"], lim["loops"]
+        cyc = ", ".join(f"{k} {v:.2f}" for k, v in pt["cycles_per_state"].items())
         out += ["", "### 3. The limit",
-                f"- L1 triad (numba, {tr['kib']:.0f} KiB): {tr['bytes_per_s'] / 1e9:.0f} GB/s; "
-                f"DGEMM 1 thread n={dg['n']}: {dg['flops_per_s'] / 1e9:.1f} GFlop/s.",
                 f"- One RK4 step, per state (counted from the code): {cn['loads']:.0f} loads, "
-                f"{cn['stores']:.0f} stores = {cn['bytes']:.0f} B, {cn['flops']:.0f} flops.",
-                f"- Bounds: L1 {bd.get('l1_bound_ns_per_state_step', 0):.2f} ns/state/step, "
-                f"flops {bd.get('flop_bound_ns_per_state_step', 0):.2f}; binding: "
-                f"{bd.get('binding')}."]
-        if fit and bound:
-            pct = bench_limits.percent_of_bound(bound, fit["ns_per_state_step_marginal"])
-            out.append(f"- At the margin (per extra node) the kernel runs at {pct:.0f} % of "
-                       "the L1 bound.")
+                f"{cn['stores']:.0f} stores, {cn['flops']:.0f} flops.",
+                f"- Port bound: {lim['vector']['doubles']} doubles per vector (the chain pass's "
+                f"assembly), core {pt['cpu']} {pt['ports']}, clock {lim['clock']['ghz']:.2f} GHz "
+                f"(dependent adds): cycles per state {cyc}; binding {pt['binding']}: "
+                f"**{bound:.2f} ns/state/step**. No loop beats it.",
+                f"- Practical bound of the loop structure: the loops of one step timed alone at "
+                f"{lp['nodes']} nodes (ns per call: "
+                + ", ".join(f"{k} {v:.0f}" for k, v in lp["ns_per_call"].items())
+                + f"; 8 chain passes + 3 stages + 1 combine = {lp['ns_per_step']:.0f} ns per step): "
+                f"**{loops:.2f} ns/state/step**.",
+                f"- For scale: L1 triad (numba, {tr['kib']:.0f} KiB) {tr['bytes_per_s'] / 1e9:.0f}"
+                f" GB/s; DGEMM 1 thread n={dg['n']}: {dg['flops_per_s'] / 1e9:.1f} GFlop/s "
+                f"({bd['flop_rate_bound_ns_per_state_step']:.2f} ns/state/step at that rate)."]
+        if fit and not flagged.get("kernel_fit"):
+            m = fit["ns_per_state_step_marginal"]
+            out.append(f"- At the margin (per extra node) the kernel takes {m:.2f} ns/state/step: "
+                       f"{m / bound:.2f}x the port bound, {m / loops:.2f}x the isolated loops.")
     sc = res.get("scaling")
     if isinstance(sc, list):
         out += ["", "### 4. Scaling",
@@ -283,6 +337,10 @@ def report(res: dict) -> str:
     for name, g in res["gates"].items():
         out.append(f"| gate {name} | {_f(g['value'])} | {g['limit']} | "
                    f"{'yes' if g['ok'] else 'NO: ' + g['meaning_if_failed']} |")
+    if flagged:
+        out += ["", "### Flagged figures (not printed: they cannot be right)",
+                "| where | why |", "|---|---|"]
+        out += [f"| {k} | {v} |" for k, v in flagged.items()]
     for name in res:
         if isinstance(res[name], dict) and "error" in res[name]:
             out += ["", f"Section {name} FAILED:", "```", res[name]["error"], "```"]
@@ -322,6 +380,15 @@ def targets(res: dict) -> dict:
     return out
 
 
+def _previous(path: str) -> dict | None:
+    """The last run of the same mode (``latest-<mode>.json``), if readable."""
+    try:
+        with open(path) as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="CI mode: short, no JiTCDDE")
@@ -331,11 +398,12 @@ def main(argv=None) -> int:
     res = run_sections(args.quick)
     res["gates"] = gates(res)
     res["targets"] = targets(res)
+    results = os.path.join(HERE, "results")
+    res["flags"] = flags(res, _previous(os.path.join(results, f"latest-{res['mode']}.json")))
     res["wall_seconds"] = time.perf_counter() - start
     text = report(res)
     print(text)
     print(f"\n(total {res['wall_seconds']:.0f} s)")
-    results = os.path.join(HERE, "results")
     os.makedirs(results, exist_ok=True)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     paths = [os.path.join(results, f"run-{stamp}-{res['mode']}.json"),

@@ -58,19 +58,35 @@ def test_impact_loads_equal_the_per_channel_load(overrides):
         assert ft == (0.0 if rec.torsional_imposed else want_t)
 
 
+def _traced(stride, **overrides):
+    p = make_params(dict(axial_impact_amplitude=2e4, torsional_impact_amplitude=1e3,
+                         impact_frequency=20.0, element_length=200.0, **overrides))
+    return p, run_point(p, Solver(dt=1e-4, t_end=1.0), Output(stride=stride))
+
+
 @pytest.mark.parametrize("overrides", [
-    {},  # impacts, contact switch on the bit
+    {},  # impacts, the bit turns back at times (omega_b down to -0.9 rad/s)
     {"initial_state": "rest", "delay_rule": "deepest_cut", "deepest_cut_passes": 2},  # sticks
 ])
 def test_recording_fewer_steps_changes_no_sample_and_no_summary(overrides):
-    """``tau`` is interpolated only on recorded steps: a run traced every 7th step must give the
-    same samples (tau included) as one traced at every step, and the same summaries."""
-    p = make_params(dict(axial_impact_amplitude=2e4, torsional_impact_amplitude=1e3,
-                         impact_frequency=20.0, element_length=200.0, **overrides))
-    every = run_point(p, Solver(dt=1e-4, t_end=1.0), Output(stride=1))
-    some = run_point(p, Solver(dt=1e-4, t_end=1.0), Output(stride=7))
+    """``tau`` is interpolated only on recorded steps: a run traced every 7th step gives the
+    same samples, tau included, and the same summaries as one traced at every step."""
+    _, every = _traced(1, **overrides)
+    _, some = _traced(7, **overrides)
     assert np.array_equal(some.traces, every.traces[:, ::7])
     assert np.array_equal(some.summary, every.summary, equal_nan=True)
-    tau = every.traces[TRACE_NAMES.index("delay")]
-    steady = 2 * math.pi / (p.blade_count * p.rotary_speed)
-    assert np.all(np.isfinite(tau)) and np.ptp(tau) > 1e-3 * steady  # tau moves: not stale
+
+
+def test_delay_on_recorded_steps_solves_the_angle_lag():
+    """At every sample ``tau`` solves its definition ``theta_b(t - tau) = theta_b(t) - 2 pi / N``,
+    checked on the traced bit angle itself (linear interpolation between samples), where the
+    bit passed that angle at over 0.1 Omega0 (slower, both interpolations lose accuracy)."""
+    p, run = _traced(1)
+    t, theta, omega, tau = (run.traces[TRACE_NAMES.index(k)] for k in
+                            ("time", "bit_angle", "bit_rotary_speed", "delay"))
+    back = t - tau
+    used = (back >= 0.0) & (np.interp(back, t, omega) > 0.1 * p.rotary_speed)
+    assert used.mean() > 0.8  # all but the first tau (0.1 s) of 1 s
+    lag = theta[used] - np.interp(back[used], t, theta)
+    sector = 2 * math.pi / p.blade_count
+    assert np.abs(lag - sector).max() < 1e-4 * sector  # 2e-5 measured
