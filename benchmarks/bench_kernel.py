@@ -43,7 +43,8 @@ def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None
                  stride: int = 0):
     """Everything the kernel needs, allocated; returns a zero-argument callable that runs the
     kernel from the initial state and returns the seconds of the kernel call alone. With
-    ``stride > 0`` the traces of the last call are left in ``run.traces``."""
+    ``stride > 0`` the traces of the last call are left in ``run.traces``; its inputs, as the
+    run left them, in ``run.inputs``."""
     from cpd_sweep import kernels
     from cpd_sweep.model.chain import build_chain
     from cpd_sweep.model.initial import initial_state
@@ -83,6 +84,8 @@ def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None
         elapsed = time.perf_counter() - start
         assert status == 0
         run.traces = trace
+        run.inputs = {"rec": rec[0], "tab": tab, "y": y, "hist": hist, "meta": meta,
+                      "acc": acc}  # the state the run left (benchmarks/profile_parts.py)
         return elapsed
 
     return run
