@@ -115,11 +115,10 @@ def summarise(times: dict, steps: int) -> dict:
             row[n] = {"p10_ns_per_step": float(np.percentile(ns, 10)),
                       "median_ns_per_step": float(np.median(ns)), "rounds": len(ns)}
         if 1 in row:
-            row["fixed_ns_per_step"] = row[1]["p10_ns_per_step"]
+            fixed = row["fixed_ns_per_step"] = row[1]["p10_ns_per_step"]
             for n in by_n:
                 if n > 1:
-                    row[f"per_node_ns_{n}"] = ((row[n]["p10_ns_per_step"] - row["fixed_ns_per_step"])
-                                               / (n - 1))
+                    row[f"per_node_ns_{n}"] = (row[n]["p10_ns_per_step"] - fixed) / (n - 1)
         for n in by_n:
             if n > 1:
                 row[f"ns_per_state_step_{n}"] = row[n]["p10_ns_per_step"] / (4 * n)

@@ -78,18 +78,22 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     sector = blade_sector(p)
     n_out = trace.shape[1]
     col = 0
+    next_record = (-step0) % stride if stride > 0 else -1  # first k: step0 + k = j stride
     status = STATUS_OK
     acc_reset(acc, max(p.n_steps - p.n_transient + 1, 0),
               slow_samples(p.omega_impact, p.Fa, p.Ft, dt))
     for step in range(p.n_steps + 1):
         t = t0 + (step0 + step) * dt  # a restart continues the step count exactly
-        recorded = stride > 0 and (step0 + step) % stride == 0 and col < n_out
+        # a step is recorded when step0 + step is a multiple of stride (counted, not divided)
+        recorded = step == next_record and col < n_out
         # the impact loads once per distinct time of the step (t, t + dt/2, t + dt)
         fa, ft = impact_loads(p, t)
         rhs(t, y_v, k1_v, p, rows, hist, meta, diag, fa, ft, sector, recorded)
         if recorded:
             _record(trace, col, t, y, k1, diag, n)
             col += 1
+        if step == next_record:
+            next_record += stride
         if step >= n_transient:
             acc_update(acc, t, k1[n + b], y[n + b], y[3 * n + b], y[b], diag[D_WOB],
                        diag[D_TOB], omega0, stick_threshold)
