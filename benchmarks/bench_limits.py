@@ -201,10 +201,11 @@ def _combine_loop(y, k1, k2, k3, k4, reps):
     return y[0]
 
 
-def isolated_loops(n: int = 81, reps: int = 20_000, repeats: int = 9) -> dict:
+def isolated_loops(n: int = 81, reps: int = 2_000, repeats: int = 51) -> dict:
     """Each short loop of one RK4 step alone, hot and L1-resident, at ``n`` nodes: ns per call
-    (median of ``repeats``) and their sum per state per step, 8 fused chain passes (2 channels
-    x 4 rhs calls), 3 stages and 1 combine: the practical bound of the loop structure."""
+    (p10 of ``repeats`` short repeats: load slows a repeat, never speeds it) and their sum per
+    state per step, 8 fused chain passes (2 channels x 4 rhs calls), 3 stages and 1 combine:
+    the practical bound of the loop structure."""
     rng = np.random.default_rng(0)
     v = [rng.uniform(0.5, 1.5, n) for _ in range(6)]
     out, dx = np.zeros(n), np.zeros(n)
@@ -216,7 +217,8 @@ def isolated_loops(n: int = 81, reps: int = 20_000, repeats: int = 9) -> dict:
     ns = {}
     for name, (fn, args) in cases.items():
         fn(*args, 10)
-        ns[name] = float(np.median([_timed(fn, *args, reps) for _ in range(repeats)])) / reps * 1e9
+        runs = [_timed(fn, *args, reps) for _ in range(repeats)]
+        ns[name] = float(np.percentile(runs, 10)) / reps * 1e9
     per_step = 8 * ns["chain pass (one channel)"] + 3 * ns["rk4 stage"] + ns["rk4 combine"]
     return {"nodes": n, "ns_per_call": ns, "ns_per_step": per_step,
             "ns_per_state_step": per_step / (4 * n)}
