@@ -143,45 +143,6 @@ def _f(x, fmt="{:.3g}"):
     return "n/a" if x is None else fmt.format(x)
 
 
-def flags(res: dict, previous: dict | None = None) -> dict:
-    """Figures of this run that cannot be right (``sanity``), keyed by where they are shown:
-    ``{key: reason}``. ``previous``: the last run of the same mode, for figures that moved
-    more than ``sanity.DRIFT_FACTOR``."""
-    out = {}
-    kern = res.get("kernel") if isinstance(res.get("kernel"), list) else []
-    bound = res.get("limits", {}).get("bounds", {}).get("port_bound_ns_per_state_step")
-    for r in kern:
-        out[f"kernel/{r['nodes']}"] = sanity.first(
-            sanity.too_few_repeats(r["repeats"]), sanity.unresolved_time(r["median_s"]),
-            sanity.beats_bound(r["ns_per_state_step"], bound, "port bound"))
-    fit = res.get("kernel_fit")
-    if fit:
-        out["kernel_fit"] = sanity.beats_bound(fit["ns_per_state_step_marginal"], bound,
-                                               "port bound")
-    prev_rows = {(r["method"], r["nodes"]): r for r in
-                 ((previous or {}).get("full_case") or {}).get("rows", [])}
-    for r in (res.get("full_case") or {}).get("rows", []):
-        key = f"full_case/{r['method']}/{r['nodes']}"
-        old = prev_rows.get((r["method"], r["nodes"]), {})
-        if r["method"] == "numpy RK4":
-            out[key] = sanity.first(sanity.unresolved_time(r["ns_per_step"] * 1e-9),
-                                    sanity.drifted(r.get("speedup"), old.get("speedup"),
-                                                   "ratio"))
-        else:
-            out[key] = sanity.first(
-                sanity.unresolved_time(r["seconds"]),
-                sanity.stopped_early(r["finished"], r["seconds"], r["budget_s"],
-                                     r.get("message")),
-                None if r["simulated_s"] else "simulated nothing",
-                sanity.drifted(r.get("speedup_vs_auto"), old.get("speedup_vs_auto"), "ratio"))
-    for r in (res.get("accuracy") or {}).get("rows", []):
-        out[f"accuracy/{r['method']}/{r['setting']}"] = sanity.unresolved_time(r["seconds"])
-    sw = (res.get("sweep") or {}).get("result") or {}
-    for k, why in (sw.get("flags") or {}).items():
-        out[f"sweep/{k}"] = why
-    return {k: v for k, v in out.items() if v}
-
-
 def report(res: dict) -> str:
     """The markdown tables of one run."""
     m = res["machine"]
@@ -399,7 +360,8 @@ def main(argv=None) -> int:
     res["gates"] = gates(res)
     res["targets"] = targets(res)
     results = os.path.join(HERE, "results")
-    res["flags"] = flags(res, _previous(os.path.join(results, f"latest-{res['mode']}.json")))
+    res["flags"] = sanity.run_flags(res, _previous(os.path.join(results,
+                                                                f"latest-{res['mode']}.json")))
     res["wall_seconds"] = time.perf_counter() - start
     text = report(res)
     print(text)

@@ -3,8 +3,9 @@
 A shared, noisy machine produces impossible figures now and then (a speed-up above its
 arithmetic ceiling, a negative overhead, a run "in 0 s"), and a failed peer run can look like
 a fast one. Each check takes plain numbers and returns ``None`` (plausible) or the reason a
-figure is flagged; the report prints the reason in place of the figure. Pure functions, no
-timing: ``tests/benchmarks_smoke/test_sanity.py`` feeds them synthetic numbers.
+figure is flagged; :func:`run_flags` applies them to a whole ``run.py`` result, and the
+report prints the reason in place of the figure. Pure functions, no timing:
+``tests/benchmarks_smoke/test_sanity.py`` feeds them synthetic numbers.
 """
 from __future__ import annotations
 
@@ -71,3 +72,42 @@ def drifted(value: float, previous: float, what: str = "figure") -> str | None:
 def first(*reasons: str | None) -> str | None:
     """The first flag among ``reasons``, or None if every check passed."""
     return next((r for r in reasons if r), None)
+
+
+def run_flags(res: dict, previous: dict | None = None) -> dict:
+    """The figures of one ``run.py`` result that cannot be right, keyed by where the report
+    shows them: ``{key: reason}``. ``previous``: the last result of the same mode, for figures
+    that moved more than ``DRIFT_FACTOR``."""
+    out = {}
+    kern = res.get("kernel") if isinstance(res.get("kernel"), list) else []
+    bound = res.get("limits", {}).get("bounds", {}).get("port_bound_ns_per_state_step")
+    for r in kern:
+        out[f"kernel/{r['nodes']}"] = first(
+            too_few_repeats(r["repeats"]), unresolved_time(r["median_s"]),
+            beats_bound(r["ns_per_state_step"], bound, "port bound"))
+    fit = res.get("kernel_fit")
+    if fit:
+        out["kernel_fit"] = beats_bound(fit["ns_per_state_step_marginal"], bound,
+                                               "port bound")
+    prev_rows = {(r["method"], r["nodes"]): r for r in
+                 ((previous or {}).get("full_case") or {}).get("rows", [])}
+    for r in (res.get("full_case") or {}).get("rows", []):
+        key = f"full_case/{r['method']}/{r['nodes']}"
+        old = prev_rows.get((r["method"], r["nodes"]), {})
+        if r["method"] == "numpy RK4":
+            out[key] = first(unresolved_time(r["ns_per_step"] * 1e-9),
+                                    drifted(r.get("speedup"), old.get("speedup"),
+                                                   "ratio"))
+        else:
+            out[key] = first(
+                unresolved_time(r["seconds"]),
+                stopped_early(r["finished"], r["seconds"], r["budget_s"],
+                                     r.get("message")),
+                None if r["simulated_s"] else "simulated nothing",
+                drifted(r.get("speedup_vs_auto"), old.get("speedup_vs_auto"), "ratio"))
+    for r in (res.get("accuracy") or {}).get("rows", []):
+        out[f"accuracy/{r['method']}/{r['setting']}"] = unresolved_time(r["seconds"])
+    sw = (res.get("sweep") or {}).get("result") or {}
+    for k, why in (sw.get("flags") or {}).items():
+        out[f"sweep/{k}"] = why
+    return {k: v for k, v in out.items() if v}

@@ -1,6 +1,6 @@
-"""The benchmark suite's flags for figures that cannot be right (benchmarks/sanity.py and
-run.flags), on synthetic numbers: the impossible figures earlier runs printed are flagged, and
-plausible ones are not. No timing."""
+"""The benchmark suite's flags for figures that cannot be right (benchmarks/sanity.py), on
+synthetic numbers: the impossible figures earlier runs printed are flagged, plausible ones are
+not, and the report prints the reason instead of the figure. No timing."""
 import os
 import sys
 
@@ -50,15 +50,15 @@ def test_the_report_prints_the_reason_instead_of_a_failed_peer_run():
     failed = _run({"simulated_s": 0.026, "seconds": 0.4, "finished": False,
                    "message": "UnsuccessfulIntegration: step size", "wall_per_simulated_s": 15.4,
                    "speedup_vs_auto": 1.8e4})
-    failed["flags"] = run.flags(failed)
+    failed["flags"] = sanity.run_flags(failed)
     assert list(failed["flags"]) == ["full_case/JiTCDDE/81"]
     text = run.report(failed)
     assert "FLAGGED: stopped after 0.4 s of a 15 s budget" in text
     assert "1.8e+04x" not in text and "simulated in" not in text
     budget = _run({"simulated_s": 0.026, "seconds": 15.1, "finished": False, "message": None,
                    "wall_per_simulated_s": 587.0, "speedup_vs_auto": 6.8e5})
-    budget["flags"] = run.flags(budget)
+    budget["flags"] = sanity.run_flags(budget)
     assert budget["flags"] == {}
     assert "0.026 s simulated in 15.1 s wall" in run.report(budget)
-    moved = run.flags(budget, previous=_run({"speedup_vs_auto": 3e2}))
+    moved = sanity.run_flags(budget, previous=_run({"speedup_vs_auto": 3e2}))
     assert "off the previous run" in moved["full_case/JiTCDDE/81"]
