@@ -64,6 +64,7 @@ def _traced(stride, **overrides):
     return p, run_point(p, Solver(dt=1e-4, t_end=1.0), Output(stride=stride))
 
 
+@pytest.mark.needs_jit  # 4 runs of 10^4 steps
 @pytest.mark.parametrize("overrides", [
     {},  # impacts, the bit turns back at times (omega_b down to -0.9 rad/s)
     {"initial_state": "rest", "delay_rule": "deepest_cut", "deepest_cut_passes": 2},  # sticks
@@ -77,6 +78,7 @@ def test_recording_fewer_steps_changes_no_sample_and_no_summary(overrides):
     assert np.array_equal(some.summary, every.summary, equal_nan=True)
 
 
+@pytest.mark.needs_jit
 def test_delay_on_recorded_steps_solves_the_angle_lag():
     """At every sample ``tau`` solves its definition ``theta_b(t - tau) = theta_b(t) - 2 pi / N``,
     checked on the traced bit angle itself (linear interpolation between samples), where the
