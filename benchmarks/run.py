@@ -35,6 +35,7 @@ import bench_kernel  # noqa: E402
 import bench_limits  # noqa: E402
 import bench_peers  # noqa: E402
 import bench_scaling  # noqa: E402
+import profile_parts  # noqa: E402
 import sanity  # noqa: E402
 from common import machine_info  # noqa: E402
 
@@ -101,6 +102,7 @@ def run_sections(quick: bool) -> dict:
         else 1e-7
     section("full_case", lambda: bench_peers.full_case(quick, res["kernel"], rtol))
     section("limits", bench_limits.limits)
+    section("profile", lambda: profile_parts.profile(repeats=11 if quick else 31))
     section("scaling", lambda: bench_scaling.element_length_scaling(quick))
     section("memory", lambda: bench_scaling.memory(quick))
     section("sweep", lambda: sweep_bench(quick))
@@ -258,6 +260,10 @@ def report(res: dict) -> str:
             m = fit["ns_per_state_step_marginal"]
             out.append(f"- At the margin (per extra node) the kernel takes {m:.2f} ns/state/step: "
                        f"{m / bound:.2f}x the port bound, {m / loops:.2f}x the isolated loops.")
+    prof = res.get("profile")
+    if isinstance(prof, dict) and "error" not in prof:
+        out += ["", "### 3b. Profile of one step by parts (profile_parts.py; p10, ns)", "",
+                profile_parts.table(prof)]
     sc = res.get("scaling")
     if isinstance(sc, list):
         out += ["", "### 4. Scaling",
