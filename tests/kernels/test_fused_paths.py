@@ -1,0 +1,94 @@
+"""The kernel's fast paths (issue 17, item 1) against the straightforward code they replace, bit
+for bit: the fused chain pass against the two-pass ``chain_acceleration``, the impact loads
+evaluated once per time against ``impact_load`` per channel, and the delay ``tau`` computed
+only on recorded steps against a run that records every step."""
+import math
+
+import numpy as np
+import pytest
+
+from cpd_sweep.model.params import make_params
+from cpd_sweep.model.point import run_point, run_record
+from cpd_sweep.model.solver import Output, Solver
+from cpd_sweep.physics.impact import impact_envelope, impact_load, impact_loads
+from cpd_sweep.physics.layout import TRACE_NAMES
+from cpd_sweep.physics.rhs import chain_acceleration, chain_acceleration_fused
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 81])
+def test_fused_chain_pass_equals_the_two_pass_chain(n):
+    rng = np.random.default_rng(n)
+    x, xd, inv_m, load = (rng.normal(size=n) for _ in range(4))
+    k, c = rng.uniform(1e3, 1e9, n), rng.uniform(1.0, 1e5, n)
+    k[-1] = c[-1] = 0.0  # element rows hold 0 in the last column (layout)
+    top, bit = rng.normal(), rng.normal()
+    ref = np.zeros(n)
+    chain_acceleration(x, xd, inv_m, k, c, load, top, bit, np.zeros(n), ref)
+    out, dx = np.full(n, np.nan), np.full(n, np.nan)
+    chain_acceleration_fused(x, xd, inv_m, k, c, load, top, bit, out, dx)
+    assert np.array_equal(out, ref)
+    assert np.array_equal(dx, xd)
+
+
+def _record(**overrides):
+    values = dict(axial_impact_amplitude=5e3, torsional_impact_amplitude=1e3,
+                  impact_frequency=20.0, element_length=200.0)
+    values.update(overrides)
+    return run_record(make_params(values), 1e-4, Solver(dt=1e-4, t_end=1.0),
+                      Output(stride=0))[0]
+
+
+@pytest.mark.parametrize("overrides", [
+    {},  # equal phases: the torsional waveform reuses the axial one
+    {"torsional_impact_phase": 0.7},
+    {"axial_impact_phase": 1.1, "impact_waveform": "rectified_sine"},
+    {"impact_waveform": "half_sine", "impact_start_time": 0.1, "impact_ramp_time": 0.05,
+     "impact_stop_time": 0.3},
+    {"axial_motion": "imposed"},
+    {"torsional_motion": "imposed", "torsional_impact_phase": 0.2},
+])
+def test_impact_loads_equal_the_per_channel_load(overrides):
+    rec = _record(**overrides)
+    for t in np.linspace(0.0, 0.5, 997):
+        env = impact_envelope(t, rec.impact_start, rec.impact_ramp, rec.impact_stop)
+        want_a = impact_load(rec.Fa, rec.waveform, rec.omega_impact, rec.phase_a, env, t)
+        want_t = impact_load(rec.Ft, rec.waveform, rec.omega_impact, rec.phase_t, env, t)
+        fa, ft = impact_loads(rec, t)
+        assert fa == (0.0 if rec.axial_imposed else want_a)
+        assert ft == (0.0 if rec.torsional_imposed else want_t)
+
+
+def _traced(stride, **overrides):
+    p = make_params(dict(axial_impact_amplitude=2e4, torsional_impact_amplitude=1e3,
+                         impact_frequency=20.0, element_length=200.0, **overrides))
+    return p, run_point(p, Solver(dt=1e-4, t_end=1.0), Output(stride=stride))
+
+
+@pytest.mark.needs_jit  # 4 runs of 10^4 steps
+@pytest.mark.parametrize("overrides", [
+    {},  # impacts, the bit turns back at times (omega_b down to -0.9 rad/s)
+    {"initial_state": "rest", "delay_rule": "deepest_cut", "deepest_cut_passes": 2},  # sticks
+])
+def test_recording_fewer_steps_changes_no_sample_and_no_summary(overrides):
+    """``tau`` is interpolated only on recorded steps: a run traced every 7th step gives the
+    same samples, tau included, and the same summaries as one traced at every step."""
+    _, every = _traced(1, **overrides)
+    _, some = _traced(7, **overrides)
+    assert np.array_equal(some.traces, every.traces[:, ::7])
+    assert np.array_equal(some.summary, every.summary, equal_nan=True)
+
+
+@pytest.mark.needs_jit
+def test_delay_on_recorded_steps_solves_the_angle_lag():
+    """At every sample ``tau`` solves its definition ``theta_b(t - tau) = theta_b(t) - 2 pi / N``,
+    checked on the traced bit angle itself (linear interpolation between samples), where the
+    bit passed that angle at over 0.1 Omega0 (slower, both interpolations lose accuracy)."""
+    p, run = _traced(1)
+    t, theta, omega, tau = (run.traces[TRACE_NAMES.index(k)] for k in
+                            ("time", "bit_angle", "bit_rotary_speed", "delay"))
+    back = t - tau
+    used = (back >= 0.0) & (np.interp(back, t, omega) > 0.1 * p.rotary_speed)
+    assert used.mean() > 0.8  # all but the first tau (0.1 s) of 1 s
+    lag = theta[used] - np.interp(back[used], t, theta)
+    sector = 2 * math.pi / p.blade_count
+    assert np.abs(lag - sector).max() < 1e-4 * sector  # 2e-5 measured
