@@ -9,7 +9,9 @@ Every option is off by default, and off gives the paper's model bit for bit
   ``torsional_drag``) and per node at the bit (``bit_*_drag``);
 - ``contact_switch``: when the wear-flat force acts (the paper's ``H(N d) H(v_b)``, or the
   reference code's "whenever the bit moves down");
-- ``static_friction``: a Karnopp stick law at the bit.
+- ``static_friction``: a Karnopp stick law at the bit;
+- ``axial_contact``: the wear-flat contact as a set-valued force (a bit at rest axially is
+  held while the force on it stays inside the contact's range).
 
 :func:`option_fields` is called by ``params.py`` with its ``Field`` class (this module imports
 nothing from it, so there is no import cycle).
@@ -24,6 +26,7 @@ SHORTCUT_DRAG_FIELDS = ("pipe_axial_drag", "pipe_torsional_drag", "collar_axial_
 LUMPED_DRAG_KEYS = ("node_axial_drag", "node_torsional_drag")
 CONTACT_SWITCHES = ("paper", "moving_down")
 STATIC_FRICTION_LAWS = ("none", "karnopp")
+AXIAL_CONTACT_LAWS = ("paper", "set_valued")
 
 _DRAG_SOURCE = ("0: the paper has no absolute damping; viscous mud drag of the reference "
                 "models (Aarsnes and van de Wouw 2019), issue 13")
@@ -56,6 +59,11 @@ def option_fields(F) -> tuple:
           "this may stick (must exceed the speed change of one step)", 0.0, 10.0, True),
         F("static_friction_ratio", "1", 1.0, "static over dynamic wear-flat friction torque "
           "(breakaway torque = cutting torque + ratio x friction torque)", 1.0, 100.0),
+        F("axial_contact", "", "paper", "wear-flat contact of a bit at rest axially: paper = "
+          "the switch H(v_b) with H(0) = 1, set_valued = held while the force on it stays "
+          "inside [0, sigma a l] (caught within one step)", choices=AXIAL_CONTACT_LAWS,
+          source="set_valued: the reference code of Aarsnes and van de Wouw (2019) clamps "
+                 "W_f to the force balance at rest (issue 13)"),
     )
 
 

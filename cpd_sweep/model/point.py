@@ -27,6 +27,7 @@ from cpd_sweep.numerics.accumulate import acc_length
 from cpd_sweep.numerics.history import M_OUT_OF_RANGE, history_init, ring_size
 from cpd_sweep.numerics.slow import slow_samples
 from cpd_sweep.physics.layout import (
+    AXIAL_CONTACT_CODES,
     CONTACT_CODES,
     LAW_CODES,
     MOTION_CODES,
@@ -125,7 +126,7 @@ def run_record(p, dt: float, solver: Solver, output: Output, t0: float = 0.0,
         passes=p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1,
         drag=int(has_drag(p)), contact=CONTACT_CODES[p.contact_switch],
         stick=STATIC_FRICTION_CODES[p.static_friction], stick_speed=p.static_friction_speed,
-        static_ratio=p.static_friction_ratio)
+        static_ratio=p.static_friction_ratio, axial_set=AXIAL_CONTACT_CODES[p.axial_contact])
     for key, val in values.items():
         rec[key] = val
     return rec

@@ -27,6 +27,7 @@ LAW_CODES = {"none": 0, "detournay": 1}
 MOTION_CODES = {"simulated": 0, "imposed": 1}
 CONTACT_CODES = {"paper": 0, "moving_down": 1}
 STATIC_FRICTION_CODES = {"none": 0, "karnopp": 1}
+AXIAL_CONTACT_CODES = {"paper": 0, "set_valued": 1}
 
 RUN_DTYPE = np.dtype([
     ("V0", "f8"), ("Omega0", "f8"),                     # top-drive feed m/s, speed rad/s
@@ -47,6 +48,7 @@ RUN_DTYPE = np.dtype([
     ("stick", "i8"),  # STATIC_FRICTION_CODES
     ("stick_speed", "f8"),  # Karnopp band [rad/s]
     ("static_ratio", "f8"),  # static / dynamic wear-flat friction torque [-]
+    ("axial_set", "i8"),  # AXIAL_CONTACT_CODES
 ])
 
 # diagnostics written by every right-hand-side call (index into ``diag``)

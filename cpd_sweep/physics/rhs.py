@@ -17,7 +17,10 @@ Absolute (mud) drag, an option (``p.drag``): ``- c_i v_i`` on every node i (tors
 omega_i``), beside the element dampers above.
 
 Static friction, an option (``p.stick``): a Karnopp switch at the bit, see the torsional
-branch of :func:`rhs` and ``bit_rock.karnopp_direction``.
+branch of :func:`rhs` and ``bit_rock.karnopp_direction``. Set-valued axial contact, an option
+(``p.axial_set``): the wear-flat force of a bit at rest axially is the one that holds it
+(``bit_rock.set_valued_contact``), computed before the torsional switch, which takes its
+friction torque from it.
 
 Depth of cut (Eq. 13-14): ``d = u_b(t) - u_b(t - tau)`` with ``theta_b(t) - theta_b(t - tau) =
 2 pi / N``, read from the angle-indexed history (``numerics.history``) at every call, RK4 stages
@@ -28,7 +31,8 @@ import math
 
 from cpd_sweep.numerics.history import history_lookup_deepest
 from cpd_sweep.numerics.jit import njit, njit_inline
-from cpd_sweep.physics.bit_rock import bit_rock_force, karnopp_direction
+from cpd_sweep.physics.bit_rock import (bit_rock_loads, contact_factor, karnopp_direction,
+                                        set_valued_contact)
 from cpd_sweep.physics.impact import impact_envelope, impact_load
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
@@ -62,9 +66,10 @@ def add_drag(xd, inv_m, drag, out):
 
 
 @njit_inline
-def bit_applied_torque(th, om, k, c, drag, drag_on, top_load, ft):
-    """Torque [N m] on the bit node from everything but the rock: the element above it (or,
-    for a one-node chain, the top drive ``top_load``), the impact ``ft`` and its drag."""
+def bit_applied_load(th, om, k, c, drag, drag_on, top_load, ft):
+    """Torque [N m] (or, given the axial channel, force [N]) on the bit node from everything
+    but the rock: the element above it (or, for a one-node chain, the top drive ``top_load``),
+    the external load ``ft`` (impact, and axially the weight) and its drag."""
     b = th.size - 1
     if b == 0:
         t_app = top_load + ft
@@ -108,22 +113,36 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
     hook = p.k0a * (u[0] - p.V0 * t) + p.c0a * (v[0] - p.V0)
     surface_torque = p.k0t * (p.Omega0 * t - th[0]) + p.c0t * (p.Omega0 - om[0])
     env = impact_envelope(t, p.impact_start, p.impact_ramp, p.impact_stop)
-    ft = 0.0
+    ft, fa = 0.0, 0.0
     if p.torsional_imposed == 0:
         ft = impact_load(p.Ft, p.waveform, p.omega_impact, p.phase_t, env, t)
+    if p.axial_imposed == 0:
+        fa = impact_load(p.Fa, p.waveform, p.omega_impact, p.phase_a, env, t)
     wob, tob = 0.0, 0.0
     if p.law == 1:
+        nd = p.N * doc
+        contact = contact_factor(nd, v[b], p.contact)
+        if p.axial_set == 1 and p.axial_imposed == 0:
+            # set-valued: the wear flats carry the force that holds a bit at rest axially
+            # (its cutting force as the law will have it: on inside a Karnopp band)
+            f_app = bit_applied_load(u, v, rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
+                                     rows[ROW_DRAG_AXIAL], p.drag, -hook,
+                                     fa + rows[ROW_WEIGHT][b])
+            om_cut = 0.0 if p.stick == 1 and abs(om[b]) < p.stick_speed else om[b]
+            contact = set_valued_contact(f_app, nd, v[b], om_cut,
+                                         1.0 / (rows[ROW_INV_MASS][b] * p.dt), p.eps, p.sigma,
+                                         p.a, p.zeta, p.wear, p.contact)
         omega_law, t_app, held = om[b], 0.0, False
         if p.stick == 1 and p.torsional_imposed == 0 and abs(om[b]) < p.stick_speed:
             # Karnopp: a slow bit is held while the torque on it stays inside the breakaway
             # range, else the law acts in the direction it breaks away in
-            t_app = bit_applied_torque(th, om, rows[ROW_K_TORSION], rows[ROW_C_TORSION],
-                                       rows[ROW_DRAG_TORSION], p.drag, surface_torque, ft)
-            omega_law = karnopp_direction(t_app, doc, v[b], p.eps, p.sigma, p.a, p.N, p.wear,
-                                          p.mu, p.gamma, p.contact, p.static_ratio)
+            t_app = bit_applied_load(th, om, rows[ROW_K_TORSION], rows[ROW_C_TORSION],
+                                     rows[ROW_DRAG_TORSION], p.drag, surface_torque, ft)
+            omega_law = karnopp_direction(t_app, doc, contact, p.eps, p.sigma, p.a, p.N, p.wear,
+                                          p.mu, p.gamma, p.static_ratio)
             held = omega_law == 0.0
-        wob, tob = bit_rock_force(doc, v[b], omega_law, p.eps, p.sigma, p.a, p.N, p.zeta,
-                                  p.wear, p.mu, p.gamma, p.contact)
+        wob, tob = bit_rock_loads(nd, contact, omega_law, p.eps, p.sigma, p.a, p.zeta, p.wear,
+                                  p.mu, p.gamma)
         if held:
             # held: the rock returns the applied torque plus j omega_b / dt, which brings the
             # speed to zero within a few steps instead of letting it chatter about zero
@@ -142,7 +161,6 @@ def rhs(t, x, dx, p, rows, hist, meta, f, diag):
         for i in range(n):
             dv[i] = 0.0
     else:
-        fa = impact_load(p.Fa, p.waveform, p.omega_impact, p.phase_a, env, t)
         chain_acceleration(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
                            rows[ROW_WEIGHT], -hook, fa - wob, f, dv)
         if p.drag == 1:

@@ -103,16 +103,17 @@ def test_bad_option_values_are_refused():
 def test_karnopp_breakaway_range_is_the_cutting_plus_static_friction_torque():
     # hand formulas: T_c = 1/2 eps a^2 N d, T_f = 1/2 mu gamma a^2 sigma l; the bit is held
     # for -ratio T_f <= T <= T_c + ratio T_f, breaks forward above, backward below
-    from cpd_sweep.physics.bit_rock import karnopp_direction
+    from cpd_sweep.physics.bit_rock import contact_factor, karnopp_direction
     eps, sigma, a, n, wear, mu, gamma, ratio, d = 100e6, 80e6, 0.1, 4.0, 2e-3, 0.6, 1.0, 1.3, 5e-4
     t_c = 0.5 * eps * a * a * n * d
     t_s = ratio * 0.5 * mu * gamma * a * a * sigma * wear
     for t_app, expected in ((t_c + t_s * 0.999, 0.0), (t_c + t_s * 1.001, 1.0),
                             (-t_s * 0.999, 0.0), (-t_s * 1.001, -1.0), (0.0, 0.0)):
-        assert karnopp_direction(t_app, d, 1e-3, eps, sigma, a, n, wear, mu, gamma, 0,
+        assert karnopp_direction(t_app, d, 1.0, eps, sigma, a, n, wear, mu, gamma,
                                  ratio) == expected, t_app
     # off bottom (d < 0) by the paper's switch the wear flats carry nothing: no static range
-    assert karnopp_direction(1e-9, -1e-4, 1e-3, eps, sigma, a, n, wear, mu, gamma, 0,
+    off = contact_factor(n * -1e-4, 1e-3, 0)
+    assert karnopp_direction(1e-9, -1e-4, off, eps, sigma, a, n, wear, mu, gamma,
                              ratio) == 1.0
 
 
