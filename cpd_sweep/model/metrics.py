@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cpd_sweep.model.slow_metrics import GROWTH_BLOCKS, slow_metrics
-from cpd_sweep.numerics.accumulate import CROSSING_BAND, G0, RAD_S_TO_RPM
+from cpd_sweep.numerics.accumulate import CROSSING_BAND, G0, RAD_S_TO_RPM, REVERSAL_TOL
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,8 @@ SUMMARY_VARS = (
               "blocks from growth_fit_start to growth_fit_end (NaN: no oscillation to fit)"),
     MetricVar("growth_fit_start", "s", "time of the first sample of the growth_rate fit"),
     MetricVar("growth_fit_end", "s", "time of the last sample of the growth_rate fit"),
+    MetricVar("bit_axial_reversal_rate", "s-1", "sign changes of the bit axial velocity per "
+              f"second (hysteresis {REVERSAL_TOL:g} m s-1; NaN for a window of one sample)"),
 )
 SUMMARY_NAMES = tuple(v.name for v in SUMMARY_VARS)
 
@@ -88,6 +90,15 @@ def _crossing_frequency(t, w, rotary_speed_ref):
     # Same interpolation, same operation order as the kernel, for bitwise-equal crossing times.
     tc = t[i - 1] + (rotary_speed_ref - w[i - 1]) * (t[i] - t[i - 1]) / (w[i] - w[i - 1])
     return (i.size - 1.0) / (tc[-1] - tc[0])
+
+
+def reversal_count(v, tol=REVERSAL_TOL) -> int:
+    """Sign changes of ``v`` counted with hysteresis ``tol``: changes of side between the
+    samples beyond ``+tol`` and ``-tol`` (samples inside the band keep the last side)."""
+    v = np.asarray(v, dtype=np.float64)
+    side = np.where(v > tol, 1, np.where(v < -tol, -1, 0))
+    side = side[side != 0]
+    return int(np.count_nonzero(side[1:] != side[:-1]))
 
 
 def summary_from_series(t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_speed,
@@ -167,6 +178,8 @@ def summary_from_series(t, bit_axial_acceleration, bit_axial_velocity, bit_rotar
         # right when torque and speed co-vary (stick-slip), unlike mean(TOB)*mean(omega).
         "mse": wob_mean / area + np.mean(tob * w) / (area * rop) if rop > 0.0 else np.nan,
     }
+    span = t[-1] - t[0]
+    res["bit_axial_reversal_rate"] = reversal_count(v) / span if span > 0.0 else np.nan
     for k in ("max", "min", "mean"):
         res[f"bit_speed_{k}_rpm"] = res[f"bit_speed_{k}"] * RAD_S_TO_RPM
     res.update(slow_metrics(t, w, slow_samples, omega0))

@@ -29,6 +29,11 @@ RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 # ripple of CPD (about +-6 % of Omega0) and noise from counting as cycles; only oscillations
 # whose trough reaches half the surface speed (S1 >~ 0.5 for a symmetric swing) count.
 CROSSING_BAND = 0.5
+# Reversals of the bit's axial speed are sign changes counted with this hysteresis [m/s]: a
+# reversal is a change of side between samples beyond +REVERSAL_TOL and -REVERSAL_TOL, so the
+# round-off left on a bit held at rest (about 1e-17 m/s) is not counted, and any motion of a
+# nanometre per second or more is.
+REVERSAL_TOL = 1e-9
 
 # Layout of acc. Each compensated sum occupies two slots: [sum, compensation].
 _N = 0            # number of samples
@@ -57,7 +62,10 @@ _T_CROSS_FIRST = 30
 _T_CROSS_LAST = 31
 _T_PREV = 32      # previous sample, for interpolating the crossing time
 _W_PREV = 33
-_SLOW = 34        # the slow bit speed's section (``numerics.slow``), then its ring
+_V_SIDE = 34      # side of 0 of the last axial velocity beyond REVERSAL_TOL (+1, -1; 0 none)
+_N_REV = 35       # reversals of the axial velocity
+_T_FIRST = 36     # time of the first sample of the window
+_SLOW = 37        # the slow bit speed's section (``numerics.slow``), then its ring
 N_ACC = _SLOW + N_SLOW  # without the ring: see acc_length
 
 
@@ -78,7 +86,7 @@ def acc_reset(acc, n_window, slow_m):
     acc[_V_MIN] = math.inf
     acc[_W_MAX] = -math.inf
     acc[_V_MAX] = -math.inf
-    for i in (_T_CROSS_FIRST, _T_CROSS_LAST, _T_PREV, _W_PREV):
+    for i in (_T_CROSS_FIRST, _T_CROSS_LAST, _T_PREV, _W_PREV, _T_FIRST):
         acc[i] = math.nan
     slow_reset(acc, _SLOW, n_window, slow_m)
 
@@ -119,6 +127,7 @@ def acc_update(acc, t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_sp
         acc[_X_FIRST] = bit_axial_displacement
         acc[_WOB_FIRST] = weight_on_bit
         acc[_TOB_FIRST] = torque_on_bit
+        acc[_T_FIRST] = t
     acc[_N] += 1.0
     _add(acc, _A2, bit_axial_acceleration * bit_axial_acceleration)
     _add(acc, _W, w)
@@ -147,6 +156,11 @@ def acc_update(acc, t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_sp
     if v > acc[_V_MAX]:
         acc[_V_MAX] = v
     acc[_X_LAST] = bit_axial_displacement
+    side = 1.0 if v > REVERSAL_TOL else (-1.0 if v < -REVERSAL_TOL else 0.0)
+    if side != 0.0:
+        if acc[_V_SIDE] != 0.0 and side != acc[_V_SIDE]:
+            acc[_N_REV] += 1.0
+        acc[_V_SIDE] = side
     if rotary_speed_ref > 0.0:
         if w < (1.0 - CROSSING_BAND) * rotary_speed_ref:
             acc[_ARMED] = 1.0
@@ -232,3 +246,5 @@ def acc_finalize(acc, rotary_speed_ref, bit_radius, out):
     out[21] = tob_std                                         # tob_rms_fluctuation
     out[22] = mse                                             # mse
     slow_finalize(acc, _SLOW, rotary_speed_ref, out, 23)      # S1_slow ... growth_fit_end
+    span = acc[_T_PREV] - acc[_T_FIRST]
+    out[27] = acc[_N_REV] / span if span > 0.0 else math.nan  # bit_axial_reversal_rate
