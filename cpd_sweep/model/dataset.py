@@ -12,6 +12,7 @@ import numpy as np
 import xarray as xr
 
 from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
+from cpd_sweep.model.chatter import CHATTER_ATTRS, chatter_flag
 from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model.outputs import TRACE_VARS
 from cpd_sweep.model.regime import regime_variables
@@ -98,6 +99,7 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
     for name, (value, attrs) in regime_variables(grades).items():
         data[name] = ((), np.int8(value), attrs)
     data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
+    data["numerical_chatter"] = ((), np.int8(chatter_flag(result)), CHATTER_ATTRS)
     coords = {"time": ("time", time, {"units": "s", "long_name": "time",
                                       "standard_name": "time"})}
     if result.final_state is not None:
@@ -120,5 +122,6 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
         "history_out_of_range": result.history_out_of_range,
         "severity_table": table.description,
         "initial_state_source": start_source or params.initial_state,
+        "warnings": "; ".join(result.warnings),
     })
     return ds

@@ -11,6 +11,7 @@ import numpy as np
 
 from cpd_sweep import kernels
 from cpd_sweep.model.chain import Chain, build_chain, buoyancy_factor
+from cpd_sweep.model.chatter import chatter_warning
 from cpd_sweep.model.initial import initial_state
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.options import has_drag
@@ -48,6 +49,8 @@ from cpd_sweep.physics.layout import (
     WAVEFORM_CODES,
 )
 
+REVERSAL_RATE = SUMMARY_NAMES.index("bit_axial_reversal_rate")
+
 
 @dataclass
 class RunResult:
@@ -61,6 +64,7 @@ class RunResult:
     history_out_of_range: int
     n_nodes: int
     final_state: State | None = None  # what a later run can start from (``state``)
+    warnings: tuple = ()  # what a caller should know of an ok run (``model.chatter``)
 
 
 def chain_table(p, chain: Chain) -> np.ndarray:
@@ -197,5 +201,7 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
     acc = np.zeros(acc_length(slow_samples(rec.omega_impact[0], rec.Fa[0], rec.Ft[0], dt)))
     status = kernels.integrate(rec[0], chain_table(p, chain), y, hist, meta, work, traces,
                                acc, summary)
+    chatter = chatter_warning(p, chain, dt, summary[REVERSAL_RATE])
     return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[M_OUT_OF_RANGE]), n,
-                     final_state(y, hist, meta, t0, step0 + n_steps, dt))
+                     final_state(y, hist, meta, t0, step0 + n_steps, dt),
+                     (chatter,) if chatter else ())

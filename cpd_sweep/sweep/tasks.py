@@ -93,6 +93,7 @@ def _point_record(index, overrides, preset, solver, output, trace_rows,
     msg = ["the state diverged (non-finite or blown up); the run stopped there"] if bad else []
     if r.history_out_of_range:
         msg.append(f"delay history clamped {r.history_out_of_range} times")
+    msg.extend(r.warnings)
     has = bool(trace_rows) and r.traces.shape[1] > 0
     return PointRecord(
         index, PointStatus.non_finite if bad else PointStatus.ok, "; ".join(msg), r.summary,
