@@ -36,8 +36,8 @@ OMEGA, T = 2 * math.pi * FREQ, 1.0 / FREQ
 DT = 1e-4
 
 
-def one_sided(fa, contact="set_valued", t_end=0.3):
-    p = make_params(dict(
+def one_sided_params(fa, contact="set_valued"):
+    return make_params(dict(
         lumped={"node_mass": [M], "node_inertia": [1.0], "element_axial_stiffness": [],
                 "element_torsional_stiffness": []},
         torsional_motion="imposed", rotary_speed=2.0, feed_velocity=1e-3, bit_radius=A,
@@ -45,7 +45,10 @@ def one_sided(fa, contact="set_valued", t_end=0.3):
         gravity=0.0, top_axial_stiffness=1e-3, top_axial_damping=0.0,
         axial_impact_amplitude=fa, axial_impact_phase=math.pi, impact_frequency=FREQ,
         initial_state="rest", axial_contact=contact))
-    r = run_point(p, Solver(dt=DT, t_end=t_end), Output(stride=1))
+
+
+def one_sided(fa, contact="set_valued", t_end=0.3):
+    r = run_point(one_sided_params(fa, contact), Solver(dt=DT, t_end=t_end), Output(stride=1))
     assert r.status == Status.ok
     return r
 
@@ -85,6 +88,19 @@ def test_held_then_sliding_down_as_the_closed_form():
     np.testing.assert_allclose(u[slide] - u0, du, rtol=1e-3, atol=1e-7)
     assert r.summary[SUMMARY_NAMES.index("bit_axial_reversal_rate")] == 0.0
     assert r.warnings == ()
+
+
+def test_a_restart_from_the_held_bit_is_the_long_run_bit_for_bit():
+    # the contact has no state of its own: continued from its state at 0.05 s (held), the run
+    # into the slide is the one long run, ==
+    p = one_sided_params(600.0)
+    whole = run_point(p, Solver(dt=DT, t_end=0.25), Output(stride=10))
+    half = run_point(p, Solver(dt=DT, t_end=0.05), Output(stride=10))
+    rest = run_point(p.replace(initial_state="file"), Solver(dt=DT, t_end=0.25),
+                     Output(stride=10), half.final_state)
+    np.testing.assert_array_equal(rest.final_state.y, whole.final_state.y)
+    np.testing.assert_array_equal(rest.traces[:, -1], whole.traces[:, -1])
+    assert whole.final_state.y[1] > 0.1 and abs(half.final_state.y[1]) < 1e-12  # y[1]: v_b
 
 
 def test_held_then_lifting_off_as_the_closed_form():
