@@ -72,7 +72,12 @@ def test_results_file_round_trip(reference, tmp_path):
     assert list(ds.status.attrs["flag_values"]) == [0, 1, 2, 3]
     assert ds.status.attrs["flag_meanings"] == "ok non_finite failed pending"
     assert ds.axial_level.dtype == np.int8 and ds.axial_band.dtype.kind in "OU"
-    assert (ds.message.values == "").all()
+    # no failure; the 5 kN points' bit speed dips below zero at every blow and chatters there
+    # by the paper's wear-flat switch (docs/model.md, "Numerical chatter"): a warning, not a
+    # failure
+    chatter = np.char.startswith(ds.message.values.astype(str), "numerical chatter")
+    assert chatter.tolist() == [[False, False], [True, True]]  # Fa sorted: 0, 5 kN
+    assert (ds.message.values[~chatter] == "").all()
     assert (ds.rop_gain.sel(mode="none") == 0).all()
     gain = ds.rop.sel(mode="cpd") / ds.rop.sel(mode="none") - 1
     np.testing.assert_array_equal(ds.rop_gain.sel(mode="cpd"), gain)
