@@ -35,8 +35,8 @@ def row(contact, dt, fraction=0.02, t_end=20.0, **overrides):
 
 
 if __name__ == "__main__":
-    print("| bit kg | axial_contact | dt s | ROP m/h | mean v_b m/h | stick fraction | Sa | bounce fraction | bit rpm "
-          "| v_b reversals per s |")
+    print("| bit kg | axial_contact | dt s | ROP m/h | mean v_b m/h | stick fraction | Sa "
+          "| bounce fraction | bit rpm | v_b reversals per s |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     which = sys.argv[1:] or ["set_valued", "paper", "heavy", "lighter"]
     for contact in which:
