@@ -171,3 +171,12 @@ def test_the_paper_case_is_not_flagged():
         rate = r.summary[SUMMARY_NAMES.index("bit_axial_reversal_rate")]
         assert rate < 2 * highest_axial_frequency(p, build_chain(p)), over
         assert r.warnings == (), over
+
+
+def test_the_run_dataset_carries_the_flag_and_the_warning():
+    from cpd_sweep.run import simulate  # noqa: PLC0415 (the only test here that needs it)
+    for contact, flag in (("paper", 1), ("set_valued", 0)):
+        ds = simulate(one_sided_params(600.0, contact), Solver(dt=DT, t_end=0.3),
+                      Output(stride=100))
+        assert int(ds["numerical_chatter"]) == flag and int(ds["status"]) == 0
+        assert ds.attrs["warnings"].startswith("numerical chatter") == bool(flag)
