@@ -2,8 +2,8 @@
 
 A calibration file (:mod:`cpd_sweep.study.calibration_file`) names free parameters with ranges
 and targets (summary metric, value, tolerance, weight, and the ``case``: parameter overrides of
-the run the target is measured on). Each round is one sweep run by the sweep engine
-(:func:`cpd_sweep.sweep.engine.execute`) over two label axes: ``candidate`` (zipped
+the run the target is measured on). Each round is one sweep run in memory by the Python
+sweep API (:func:`cpd_sweep.sweep.api.run_grid`, no sweep text) over two label axes: ``candidate`` (zipped
 free-parameter values, a Latin hypercube) and ``case`` (zipped overrides, one label per distinct
 case). Round 1 covers the whole box; each later round covers
 a box of half the previous width around the best candidate so far, clipped to the bounds.
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import math
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from cpd_sweep.config import merged_params, preset_values
 from cpd_sweep.io import write_netcdf
 from cpd_sweep.model.params import FIELDS
 from cpd_sweep.study.calibration_file import Calibration
+from cpd_sweep.sweep.tomltext import toml_value
 
 
 def latin_hypercube(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
@@ -35,24 +35,7 @@ def latin_hypercube(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
     return u
 
 
-# --- the sweep text of one round --------------------------------------------------------------
-
-def toml_value(v) -> str:
-    """A Python value (number, string, bool, list, table) as TOML text."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(f"cannot write {v!r} as TOML")
-
+# --- the sweep of one round ----------------------------------------------------------------
 
 def case_table(cal: Calibration) -> tuple[list[str], dict]:
     """Case labels and the zipped overrides per key (missing keys filled with base values)."""
@@ -63,25 +46,19 @@ def case_table(cal: Calibration) -> tuple[list[str], dict]:
     return [f"case{i}" for i in range(len(cases))], zipped
 
 
-def round_sweep_text(cal: Calibration, round_no: int, labels: list[str],
-                     values: np.ndarray) -> str:
-    """A sweep file: label axes ``candidate`` (free values) x ``case`` (target runs)."""
+def round_grid(cal: Calibration, round_no: int, labels: list[str],
+               values: np.ndarray) -> dict:
+    """The arguments of :func:`cpd_sweep.sweep.api.run_grid` of one round: label axes
+    ``candidate`` (free values) x ``case`` (target runs)."""
     case_labels, zipped = case_table(cal)
-    lines = ["[sweep]", f"name = {toml_value(f'{cal.name}_round{round_no}')}",
-             f"description = {toml_value(f'calibration {cal.name}, round {round_no}')}"]
-    if cal.preset:
-        lines.append(f"preset = {toml_value(cal.preset)}")
-    lines.append("[params]")
-    lines += [f"{k} = {toml_value(v)}" for k, v in cal.params.items() if k not in zipped]
-    lines += ["[axes.candidate]", f"labels = {toml_value(labels)}"]
-    lines += [f"{fr.name} = {toml_value([float(x) for x in values[:, j]])}"
-              for j, fr in enumerate(cal.free)]
+    axes = {"candidate": {"labels": labels, **{fr.name: [float(x) for x in values[:, j]]
+                                               for j, fr in enumerate(cal.free)}}}
     if zipped:
-        lines += ["[axes.case]", f"labels = {toml_value(case_labels)}"]
-        lines += [f"{k} = {toml_value(v)}" for k, v in zipped.items()]
-    lines.append("[solver]")
-    lines += [f"{k} = {toml_value(v)}" for k, v in cal.solver_table.items()]
-    return "\n".join(lines) + "\n"
+        axes["case"] = {"labels": case_labels, **zipped}
+    return {"axes": axes, "params": {k: v for k, v in cal.params.items() if k not in zipped},
+            "preset": cal.preset, "solver": dict(cal.solver_table),
+            "name": f"{cal.name}_round{round_no}",
+            "description": f"calibration {cal.name}, round {round_no}"}
 
 
 def losses(cal: Calibration, ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
@@ -130,38 +107,34 @@ def calibrate(cal: Calibration, out_dir: str | Path = "results", *,
     """Run the rounds, write ``<name>_calibration.nc`` and the preset ``<name>.toml``.
     ``scheduler`` and ``workers`` as for sweeps (default: a local cluster of 2 workers, one
     per round); the points, and so the result, do not depend on them."""
-    from cpd_sweep.sweep.engine import execute
-    from cpd_sweep.sweep.sweepfile import parse_sweep
+    from cpd_sweep.sweep.api import run_grid
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(cal.seed)
     d, n = len(cal.free), cal.points_per_round
     parts, best_u, best_loss = [], None, math.inf
-    with tempfile.TemporaryDirectory(dir=out_dir, prefix=f".{cal.name}_calibration.") as tmp:
-        for r in range(1, cal.rounds + 1):
-            lo, hi = np.zeros(d), np.ones(d)
-            if best_u is not None:
-                half = 0.5 ** (r - 1) / 2
-                lo, hi = np.clip(best_u - half, 0, 1), np.clip(best_u + half, 0, 1)
-            u = lo + latin_hypercube(n, d, rng) * (hi - lo)
-            values = np.column_stack([fr.from_unit(u[:, j]) for j, fr in enumerate(cal.free)])
-            labels = [f"r{r}_{k:03d}" for k in range(n)]
-            sweep = parse_sweep(round_sweep_text(cal, r, labels, values))
-            run = execute(sweep, Path(tmp) / f"round{r}.nc", scheduler=scheduler,
-                          workers=workers, quiet=quiet)
-            ds = run.dataset
-            loss, _ = losses(cal, ds)
-            k = int(np.argmin(loss))
-            if loss[k] < best_loss:
-                best_loss = float(loss[k])
-                best_u = np.array([fr.to_unit(values[k, j]) for j, fr in enumerate(cal.free)])
-            elif best_u is None:  # every candidate failed: refine around the box centre
-                best_u = np.full(d, 0.5)
-            ds = ds.drop_attrs(deep=False)
-            ds = ds.assign(round=("candidate", np.full(n, r, dtype="int32")),
-                           loss=("candidate", loss))
-            parts.append(ds.load())
+    for r in range(1, cal.rounds + 1):
+        lo, hi = np.zeros(d), np.ones(d)
+        if best_u is not None:
+            half = 0.5 ** (r - 1) / 2
+            lo, hi = np.clip(best_u - half, 0, 1), np.clip(best_u + half, 0, 1)
+        u = lo + latin_hypercube(n, d, rng) * (hi - lo)
+        values = np.column_stack([fr.from_unit(u[:, j]) for j, fr in enumerate(cal.free)])
+        labels = [f"r{r}_{k:03d}" for k in range(n)]
+        ds = run_grid(**round_grid(cal, r, labels, values), scheduler=scheduler,
+                      workers=workers, quiet=quiet)  # in memory: no file per round
+        loss, _ = losses(cal, ds)
+        k = int(np.argmin(loss))
+        if loss[k] < best_loss:
+            best_loss = float(loss[k])
+            best_u = np.array([fr.to_unit(values[k, j]) for j, fr in enumerate(cal.free)])
+        elif best_u is None:  # every candidate failed: refine around the box centre
+            best_u = np.full(d, 0.5)
+        ds = ds.drop_attrs(deep=False)
+        ds = ds.assign(round=("candidate", np.full(n, r, dtype="int32")),
+                       loss=("candidate", loss))
+        parts.append(ds.load())
     ds = xr.concat(parts, dim="candidate", data_vars="all", coords="different",
                    compat="equals", join="outer")
     ds = ds.reset_coords([fr.name for fr in cal.free])

@@ -30,6 +30,7 @@ from cpd_sweep.sweep.schedule import (
     prime_limits,
     scheduler_client,
 )
+from cpd_sweep.sweep.summaries import add_summaries
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_chunk_size, load_sweep
 from cpd_sweep.sweep.tasks import root_chunk, run_chunk, single_threaded_blas, warm_up
 
@@ -182,7 +183,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                     for i, r in sorted(journal.points.items()) if r.status != PointStatus.ok]
         journal.event(f"finished: {journal.computed} points computed in "
                       f"{t_done - t_fan:.1f} s, {len(failures)} of {sweep.grid.size} not ok")
-        ds = store.build_dataset(sweep, journal.points, journal.history())
+        ds = add_summaries(store.build_dataset(sweep, journal.points, journal.history()),
+                           sweep)
         store.write_results(ds, out)
     finally:
         journal.close()

@@ -29,7 +29,7 @@ from cpd_sweep.model.grading import SeverityTable, load_table
 from cpd_sweep.model.linear import STEADY_KEYS, check_steady
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.outputs import TRACE_NAMES
-from cpd_sweep.model.params import check_keys, suggest
+from cpd_sweep.model.params import check_keys, check_table, suggest
 from cpd_sweep.model.point import check_start
 from cpd_sweep.model.root_dataset import ROOT_NAMES
 from cpd_sweep.model.solver import Output, Solver
@@ -99,6 +99,7 @@ class Sweep:
     path: str = ""
     start: State | None = None  # the saved state of [initial] from_file
     continuation: Continuation | None = None  # the [continuation] table
+    summaries: tuple = ()  # user summaries of the Python API (sweep.summaries.UserSummary)
 
 
 def is_address(s: str) -> bool:
@@ -198,7 +199,19 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
     if "case" in doc:
         raise ValueError("case: this is a case file (one run), not a sweep file ([sweep] and "
                          "[axes]); run it with `python -m cpd_sweep run FILE`")
+    return build_sweep(doc, text, path, max_points)
+
+
+def build_sweep(doc: dict, text="", path: str = "", max_points: int = MAX_POINTS,
+                summaries: tuple = ()) -> Sweep:
+    """The one validation path of a sweep: the tables of a sweep file as a dict (``[sweep]``,
+    ``[params]``, ``[axes]``, ...) -> a validated :class:`Sweep`. :func:`parse_sweep` (a file)
+    and ``sweep.api.make_sweep`` (Python arguments) both come here. ``text`` identifies the
+    sweep (``sweep_toml``, sha256 for ``--resume``); a callable is given the doc once it is
+    valid and returns the text. ``summaries``: user summaries (``sweep.summaries``)."""
     check_keys(doc, TABLES, "")
+    for table in ("sweep", "params", "solver", "output", "compute", "continuation"):
+        check_table(doc.get(table, {}), table + ".")
     stability = doc.get("output", {}).get("analysis") == "stability"
     for table in NOT_FOR_STABILITY if stability else ():
         if table in doc:
@@ -245,6 +258,8 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
         continuation, grid = parse_continuation(doc["continuation"], grid, preset, solver,
                                                 output)
         output = replace(output, save_state=True)
+    if callable(text):
+        text = text(doc)
     digest = hashlib.sha256(text.encode())
     start = None
     if from_file is not None and output.traces:
@@ -258,7 +273,8 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
             check_start(first, solver if continuation is None
                         else point_solver(solver, start.time), start)
     return Sweep(name, str(head.get("description", "")), preset, grid, solver, output, compute,
-                 severity, text, digest.hexdigest(), str(path), start, continuation)
+                 severity, text, digest.hexdigest(), str(path), start, continuation,
+                 tuple(summaries))
 
 
 def load_sweep(path: str | Path, max_points: int = MAX_POINTS) -> Sweep:

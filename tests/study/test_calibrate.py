@@ -12,9 +12,9 @@ from cpd_sweep.config import merged_params
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Solver
-from cpd_sweep.study.calibrate import calibrate, latin_hypercube, round_sweep_text
+from cpd_sweep.study.calibrate import calibrate, latin_hypercube, round_grid
 from cpd_sweep.study.calibration_file import parse_calibration
-from cpd_sweep.sweep.sweepfile import parse_sweep
+from cpd_sweep.sweep.api import make_sweep
 
 TRUE = {"wear_flat_length": 1.5e-3, "intrinsic_specific_energy": 70e6}
 FIXED = {"element_length": 200.0}
@@ -132,8 +132,8 @@ case = {axial_impact_amplitude = 5e3}
 """
     cal = parse_calibration(calibration_text(1e4, 500.0, extra=extra))
     assert len(cal.cases) == 3  # {}, {Fa}, {Fa, f}: equal cases share one run
-    text = round_sweep_text(cal, 1, ["a", "b"], np.array([[1e-3, 5e7], [2e-3, 6e7]]))
-    grid = parse_sweep(text).grid
+    grid = make_sweep(**round_grid(cal, 1, ["a", "b"],
+                                   np.array([[1e-3, 5e7], [2e-3, 6e7]]))).grid
     case = next(a for a in grid.axes if a.name == "case")
     assert list(case.sets["axial_impact_amplitude"]) == [0.0, 5e3, 5e3]
     assert list(case.sets["impact_frequency"]) == [20.0, 20.0, 30.0]  # 20 Hz: the base value
