@@ -37,6 +37,13 @@ def package_versions() -> str:
     return " ".join(out)
 
 
+def _version() -> str:
+    try:
+        return metadata.version("cpd_sweep")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def git_commit() -> str:
     """The source tree's git commit, or "unknown" outside a checkout."""
     try:
@@ -44,6 +51,18 @@ def git_commit() -> str:
         out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
                              text=True, timeout=5)
         return out.stdout.strip() if out.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def git_dirty() -> str:
+    """"true" if the source tree has uncommitted changes to tracked files, "false" if not,
+    "unknown" outside a checkout."""
+    try:
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(["git", "-C", str(here), "status", "--porcelain",
+                              "--untracked-files=no"], capture_output=True, text=True, timeout=5)
+        return ("true" if out.stdout.strip() else "false") if out.returncode == 0 else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
@@ -65,7 +84,9 @@ def provenance_attrs() -> dict:
         "Conventions": "CF-1.10",
         "source": "cpd_sweep drill-string model (lumped chain, Detournay-Defourny law, RK4)",
         "package_versions": package_versions(),
+        "cpd_sweep_version": _version(),
         "git_commit": git_commit(),
+        "git_dirty": git_dirty(),  # "true": the numbers may come from uncommitted code
         "host": f"{platform.node()} {platform.machine()}",
         "host_cpu": host_cpu(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

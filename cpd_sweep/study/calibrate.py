@@ -135,7 +135,8 @@ def calibrate(cal: Calibration, out_dir: str | Path = "results", *,
         ds = ds.assign(round=("candidate", np.full(n, r, dtype="int32")),
                        loss=("candidate", loss))
         parts.append(ds.load())
-    ds = xr.concat(parts, dim="candidate", data_vars="all", coords="different",
+    # "minimal": the fixed parameters (0-d, equal in every round) stay 0-d
+    ds = xr.concat(parts, dim="candidate", data_vars="minimal", coords="different",
                    compat="equals", join="outer")
     ds = ds.reset_coords([fr.name for fr in cal.free])
     loss, got = losses(cal, ds)
