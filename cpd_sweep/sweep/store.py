@@ -20,6 +20,7 @@ from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model.outputs import TRACE_NAMES, TRACE_VARS
 from cpd_sweep.model.regime import regime_variables
 from cpd_sweep.sweep.grid import field_of
+from cpd_sweep.sweep.provenance import parameter_variables, sweep_attrs
 from cpd_sweep.sweep.states import state_data
 from cpd_sweep.sweep.journal import (
     STATUS_ATTRS,
@@ -92,6 +93,7 @@ def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
                                       "(conjugates counted; -1 where the point failed)"}),
         ("status", status, STATUS_ATTRS),
         ("message", message, {"long_name": "why a point failed, or a warning"}))}
+    data.update(parameter_variables(sweep))  # every fixed parameter, with units
     ds = xr.Dataset(data, coords=axis_coords(grid))
     counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
     ds.attrs.update(provenance_attrs())
@@ -101,7 +103,8 @@ def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
         "sweep_sha256": sweep.sha256, "preset": sweep.preset or "", "analysis": "stability",
         "method": "leading characteristic root of the model linearised about steady "
                   "drilling (cpd_sweep.stability_roots, count=1; docs/model.md)",
-        "n_points": n, **{f"n_{k}": v for k, v in counts.items()}, "history": history})
+        "n_points": n, **{f"n_{k}": v for k, v in counts.items()}, "history": history,
+        **sweep_attrs(sweep)})
     return ds
 
 
@@ -166,6 +169,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         state_vars, state_dims = state_data(dims, shape, points)
         data.update(state_vars)
         coords.update(state_dims)
+    data.update(parameter_variables(sweep))  # every fixed parameter, with units
     if n_time:
         coords["time"] = ("time", time_axis, {"units": "s", "long_name": "time",
                                               "standard_name": "time"})
@@ -198,6 +202,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         **{f"n_{k}": v for k, v in counts.items()},
         "t_transient": float(solver.t_transient),  # s: start of the summaries' window
         "history": history,
+        **sweep_attrs(sweep),  # fixed_parameters, solver_json, trace_stride
     })
     return ds
 
