@@ -27,6 +27,7 @@ from cpd_sweep.sweep.schedule import (
     _fan_out,
     chunk_size_for,
     chunked,
+    cluster_threads,
     prime_limits,
     scheduler_client,
 )
@@ -127,21 +128,23 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
     on_disk = found.points if resumed else {}
     todo = [i for i in range(sweep.grid.size) if i not in on_disk]
     stability = sweep.output.analysis == "stability"  # no kernel runs: nothing to warm up
-    with scheduler_client(compute, warm=bool(todo) and not stability) as client:
+    with scheduler_client(compute, warm=bool(todo) and not stability, quiet=quiet) as client:
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed
                    else Journal.create(jpath, header))
         try:
             clear_temporaries(out)  # a killed writer's temporary files (we hold the lock)
             before = len(journal.points)
+            # the cluster's real size (an address's workers, not --workers) sets the chunks
+            threads = compute.workers if client is None else cluster_threads(client)
             n_chunk = (compute.chunk_size if compute.chunk_size != "auto"
-                       else chunk_size_for(sweep, todo, compute.workers))
+                       else chunk_size_for(sweep, todo, threads))
             if sweep.continuation is not None and compute.chunk_size == "auto":
                 n_chunk = segment_size(sweep, todo)  # consecutive points of one line
             skipped = (f"; {journal.skipped} damaged journal records skipped (their points "
                        "are computed again)" if journal.skipped else "")
             journal.event(f"{'resume' if resumed else 'run'}: {command or 'execute'} "
-                          f"({compute.scheduler}, {compute.workers} workers, chunk_size "
+                          f"({compute.scheduler}, {threads} workers, chunk_size "
                           f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "
                           f"{len(todo)} to compute{skipped}; git {git_commit()[:12]}")
             t_setup = time.perf_counter()

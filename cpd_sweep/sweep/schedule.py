@@ -22,7 +22,7 @@ from cpd_sweep.model.stability import known_limits
 from cpd_sweep.sweep.grid import cost_groups, point_costs
 from cpd_sweep.sweep.journal import PointRecord, PointStatus
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_address
-from cpd_sweep.sweep.tasks import _nan_summary, run_chunk, warm_up
+from cpd_sweep.sweep.tasks import _nan_summary, run_chunk
 
 # Points per task: at most about TARGET_TASK_S of estimated compute (so a kill loses little
 # and progress moves), otherwise as few tasks as workers: distributed costs about 4 ms per task
@@ -121,11 +121,28 @@ LOCAL_SCHEDULERS = ("synchronous", "threads", "processes")
 CONNECT_TIMEOUT_S = 5.0  # to reach a scheduler by address (dask's default is 30 s)
 
 
+def cluster_threads(client) -> int:
+    """Threads of the cluster behind ``client`` right now (the real size, whatever
+    ``--workers`` says); at least 1."""
+    return max(1, sum(client.nthreads().values()))
+
+
+def dashboard_line(client) -> str:
+    """Where the cluster's dask dashboard is, for the start of a run."""
+    if "dashboard" not in client.scheduler_info().get("services", {}):
+        return "dask dashboard: not served by this scheduler"
+    return f"dask dashboard: {client.dashboard_link}"
+
+
 @contextmanager
-def scheduler_client(compute: Compute, warm: bool = True):
-    """The distributed Client of ``compute`` (None for dask's local schedulers), connected and
-    with every worker warmed up (:func:`warm_up`, one worker at a time: no race on the numba
-    cache), for the ``with`` block; an address that does not answer fails in seconds."""
+def scheduler_client(compute: Compute, warm: bool = True, quiet: bool = True):
+    """The distributed Client of ``compute`` (None for dask's local schedulers), connected and,
+    with ``warm``, with the :class:`~cpd_sweep.sweep.warm_plugin.WarmUp` plugin registered: every
+    worker, and every worker that joins later, warms the kernels up before it takes tasks
+    (taking turns on one machine: no race on the numba cache). A LocalCluster serves its
+    dashboard on a free port (two sweeps at once do not fight over 8787); the link goes to
+    stderr unless ``quiet``. An address that does not answer fails in seconds. On a cluster
+    given by address the plugin is removed again at the end."""
     if compute.scheduler in LOCAL_SCHEDULERS:
         yield None
         return
@@ -140,15 +157,24 @@ def scheduler_client(compute: Compute, warm: bool = True):
                           f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {exc})") from None
     else:
         cluster = LocalCluster(n_workers=compute.workers, threads_per_worker=1,
-                               processes=True, dashboard_address=None,
+                               processes=True, dashboard_address=":0",  # a free port
                                silence_logs=logging.CRITICAL)  # no teardown chatter
         client = Client(cluster)
+    registered = False
     try:
+        if not quiet:
+            print(dashboard_line(client), file=sys.stderr, flush=True)
         if warm:
-            for worker in client.nthreads():
-                client.run(warm_up, workers=[worker])
+            from cpd_sweep.sweep.warm_plugin import WarmUp
+            client.register_plugin(WarmUp())  # waits for the workers there now
+            registered = True
         yield client
     finally:
+        if registered and cluster is None:  # leave a shared cluster as it was
+            try:
+                client.unregister_worker_plugin(WarmUp.name)
+            except Exception:  # noqa: BLE001 (the cluster may be gone; nothing to undo)
+                pass
         client.close()
         if cluster is not None:
             cluster.close()

@@ -5,8 +5,13 @@ kernels' warm-up. Module-level functions, so that tasks pickle by reference.
 from __future__ import annotations
 
 import contextlib
+import fcntl
+import os
+import tempfile
 import threading
 import time
+import zlib
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -127,11 +132,18 @@ def _nan_summary(n: int = len(SUMMARY_NAMES)):
     return np.full(n, np.nan)
 
 
+# in the temporary folder, one per user and numba cache folder (whose files the compiles share)
+WARM_UP_LOCK = "cpd_sweep_warm_up_{uid}_{cache}.lock"
+
+
 def warm_up() -> float:
     """Compile (or load from the disk cache) the kernels with one tiny run; seconds taken.
 
-    Called in the driver before any task starts, and on each distributed worker one after the
-    other: concurrent first compiles of the same cached function race on the cache files.
+    Called in the driver before any task starts and on each distributed worker
+    (``sweep.warm_plugin.WarmUp``). Concurrent first compiles of the same cached function
+    race on the cache files, so the processes of one machine that share a numba cache take
+    turns (an exclusive ``flock`` on a file in the temporary folder, released by the kernel
+    if a holder dies).
     """
     start = time.perf_counter()
     # An 80-element pipe-only string: the size of the usual strings, so the first real point
@@ -139,6 +151,12 @@ def warm_up() -> float:
     # faults), yet a string no shipped sweep uses, so no point's own work is done here.
     p = merged_params(None, {"pipe_length": 2000.0, "collar_length": 0.0,
                              "element_length": 25.0})
-    with single_threaded_blas:
-        run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
+    cache = zlib.crc32(os.environ.get("NUMBA_CACHE_DIR", "").encode())
+    path = Path(tempfile.gettempdir()) / WARM_UP_LOCK.format(uid=os.getuid(), cache=cache)
+    with open(path, "a") as lock, single_threaded_blas:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # waits for the process compiling now
+        try:
+            run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
     return time.perf_counter() - start
