@@ -24,15 +24,8 @@ from cpd_sweep.config import merged_params, preset_values
 from cpd_sweep.io import write_netcdf
 from cpd_sweep.model.params import FIELDS
 from cpd_sweep.study.calibration_file import Calibration
+from cpd_sweep.sweep.sampled import latin_hypercube
 from cpd_sweep.sweep.tomltext import toml_value
-
-
-def latin_hypercube(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` points in [0, 1)^d: each dimension has exactly one point per 1/n stratum."""
-    u = (rng.random((n, d)) + np.arange(n)[:, None]) / n
-    for j in range(d):
-        u[:, j] = u[rng.permutation(n), j]
-    return u
 
 
 # --- the sweep of one round ----------------------------------------------------------------

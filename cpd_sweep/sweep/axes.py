@@ -1,6 +1,6 @@
 """The ``[axes]`` table of a sweep file: each axis's values (a list, or a bounded
 ``{start, stop, num}`` range priced before anything is allocated), labels and tied parameters,
-checked key by key (docs/sweeps.md). The grid they span is :mod:`cpd_sweep.sweep.grid`.
+sampled axes (:mod:`cpd_sweep.sweep.sampled`), checked key by key (docs/sweeps.md). The grid they span is :mod:`cpd_sweep.sweep.grid`.
 """
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.model.params import FIELDS, check_keys, check_value, suggest
 from cpd_sweep.sweep.grid import Axis, field_of, same_parameter
+from cpd_sweep.sweep.sampled import parse_sampled
 
 RANGE_KEYS = ("start", "stop", "num")
 
@@ -65,6 +66,9 @@ def _checked(name: str, values: list, where: str) -> list:
 
 
 def _parse_axis(name: str, spec, where: str, max_points: int) -> Axis:
+    if isinstance(spec, dict) and "sample" in spec:  # random or Latin-hypercube draws
+        coord, sets = parse_sampled(name, spec, where, max_points, field_of, RESERVED)
+        return Axis(name, coord, sets, "sample")
     shorthand = not isinstance(spec, dict)  # `name = [...]`: errors name `axes.<name>`
     if shorthand:
         spec = {"values": spec}

@@ -67,8 +67,9 @@ class Axis:
     sets : dict of str to tuple
         Parameter name -> its value at each coordinate position (SI units; for a parameter
         axis this includes the parameter itself, then zipped and tied parameters).
-    kind : {"parameter", "label", "direction"} (direction: the up / down axis of a
-        continuation sweep, which sets no parameter)
+    kind : {"parameter", "label", "direction", "sample"} (direction: the up / down axis of a
+        continuation sweep, which sets no parameter; sample: numbered random or
+        Latin-hypercube draws, ``sweep.sampled``)
     """
 
     name: str
@@ -91,6 +92,8 @@ class Axis:
             return f.long_name
         if self.kind == "direction":  # added by [continuation] direction = "both"
             return "direction of the continuation: up (the axis ascending) or down"
+        if self.kind == "sample":  # sweep.sampled
+            return f"{self.name}: number of the draw of {', '.join(self.sets)}"
         return f"{self.name}: label of the zipped settings of {', '.join(self.sets)}"
 
 
