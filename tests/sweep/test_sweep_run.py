@@ -47,7 +47,7 @@ def test_every_scheduler_and_chunk_size_gives_identical_numbers(reference, tmp_p
 def test_a_running_dask_cluster_by_address_gives_identical_numbers(reference, tmp_path):
     from distributed import LocalCluster
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
-                      dashboard_address=None) as cluster:
+                      dashboard_address=":0") as cluster:  # None means :8787 here
         assert cluster.scheduler_address.startswith("tcp://")
         execute(parse_sweep(TINY), tmp_path / "a.nc", scheduler=cluster.scheduler_address,
                 quiet=True)
