@@ -82,8 +82,10 @@ def encoding_for(ds: xr.Dataset, float32: bool = False) -> dict:
         e = {"zlib": True, "complevel": 4} if var.ndim > 0 and var.dtype.kind in "fiub" else {}
         if float32 and "time" in var.dims and name != "time" and var.dtype.kind == "f":
             e["dtype"] = "float32"
-        if var.dtype.kind in "iu":
-            e["_FillValue"] = None  # or xarray reads flags back as float
+        if var.dtype.kind in "iu" or name in ds.coords:
+            # integers: or xarray reads flags back as float; coordinates: CF forbids a
+            # _FillValue on a coordinate variable (they hold no missing values)
+            e["_FillValue"] = None
         enc[name] = e
     return enc
 

@@ -24,7 +24,7 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
              output: Output | None = None, *,
              initial: str | Path | xr.Dataset | State | None = None,
              initial_point: dict | None = None, title: str = "cpd_sweep run",
-             case_text: str = "", severity=None) -> xr.Dataset:
+             case_text: str = "", severity=None, history: str = "") -> xr.Dataset:
     """Simulate one parameter set and return a labelled Dataset.
 
     Parameters
@@ -33,6 +33,7 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
     solver : Solver (dt [s] or "auto", t_end [s], t_transient [s], ...); default ``Solver()``
     output : Output (trace stride); default ``Output()``
     severity : grading.SeverityTable for the levels and bands; default the shipped table
+    history : the command that made the run, for the file's ``history`` attribute
     initial : start from a saved final state instead of ``params.initial_state``'s built one:
         a result file, a result Dataset or a ``state.State`` (``initial_state`` becomes
         "file"; the perturbation parameters do not apply). ``solver.t_end`` is then on the
@@ -57,7 +58,8 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
         params = params.replace(initial_state="file")
     result = run_point(params, solver, output, start)
     return run_dataset(result, params, solver, output, title=title, case_text=case_text,
-                       severity=severity, start_source=_describe(start, initial_point))
+                       severity=severity, start_source=_describe(start, initial_point),
+                       history=history)
 
 
 def _describe(start: State | None, point: dict | None) -> str:
@@ -68,9 +70,11 @@ def _describe(start: State | None, point: dict | None) -> str:
 
 
 def run_case(case: Case | str | Path, out_path: str | Path,
-             source: str | Path | None = None) -> xr.Dataset:
+             source: str | Path | None = None, history: str = "") -> xr.Dataset:
     """Run a case file (or a parsed :class:`Case`, read from ``source``) and write its NetCDF
     file atomically, holding the output's lock (:mod:`cpd_sweep.lock`) for the run.
+    ``history`` is the command line for the file's ``history`` attribute (default
+    ``cpd_sweep.run_case <source>``).
 
     Bad settings or an unusable ``out_path`` raise ValueError before anything runs;
     :class:`cpd_sweep.io.OutputError` if ``out_path`` is the case file itself, or another run
@@ -84,6 +88,7 @@ def run_case(case: Case | str | Path, out_path: str | Path,
         ds = simulate(case.params, case.solver, case.output, initial=case.initial,
                       initial_point=case.initial_point,
                       title=f"{case.name}: {case.description}".rstrip(": "),
-                      case_text=case.text, severity=case.severity)
+                      case_text=case.text, severity=case.severity,
+                      history=history or f"cpd_sweep.run_case {source or case.name}")
         write_netcdf(ds, out_path)
     return ds

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
 from cpd_sweep.model.chatter import CHATTER_ATTRS, chatter_flag
-from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
+from cpd_sweep.model.grading import GRADE_VARS, LEVEL_FLAGS, grade, load_table
+from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS, var_attrs, window_coords
 from cpd_sweep.model.outputs import TRACE_VARS
 from cpd_sweep.model.regime import regime_variables
 from cpd_sweep.model.solver import Status
@@ -24,6 +24,21 @@ STATUS_ATTRS = {
     "flag_values": np.array([s.value for s in Status], dtype=np.int8),
     "flag_meanings": " ".join(s.name for s in Status),
 }
+
+
+REFERENCES = ("Investigation of Axial-Torsional Vibration Characteristics and Vibration "
+              "Mitigation Mechanism in Compound Percussive Drilling, Applied Sciences (MDPI), "
+              "5 January 2026 (Beijing University of Technology; China University of "
+              "Petroleum-Beijing): the model (Eq. 1-14) this package implements")
+COMMENT = ("Simulated drill-string axial-torsional vibration (cpd_sweep). Summaries are over the "
+           "analysis window (the analysis_time coordinate and its bounds, and the window "
+           "attribute); Sa is in units of standard "
+           "gravity; the severity levels and bands use a reconstructed table "
+           "(severity_table attribute, docs/metrics.md); parameter defaults and their sources: "
+           "docs/parameters.md.")
+TIME_ATTRS = {"units": "s", "long_name": "simulated time since the start of the run"}
+"""The ``time`` coordinate: elapsed model time, not a calendar time (so no CF standard_name
+``time`` and no epoch; on a continued run it counts from the first run's start)."""
 
 
 def package_versions() -> str:
@@ -91,43 +106,48 @@ def provenance_attrs() -> dict:
         "host": f"{platform.node()} {platform.machine()}",
         "host_cpu": host_cpu(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "references": REFERENCES,
+        "comment": COMMENT,
     }
 
 
 def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
-                case_text: str = "", severity=None, start_source: str = "") -> xr.Dataset:
+                case_text: str = "", severity=None, start_source: str = "",
+                history: str = "") -> xr.Dataset:
     """One run as a Dataset: traces over ``time``, summaries and their severity grades (from
     ``severity``, a ``grading.SeverityTable``; default the shipped reconstruction) and the
     regime flags (``model.regime``) as 0-d variables, ``status``, and the final state
     (``state_*`` over ``node`` and ``history_slot``, see ``cpd_sweep.model.state``) that a
     later run can start from; ``start_source`` names the state this run started from, if
-    any."""
+    any; ``history`` is the command that made it (the CF ``history`` attribute gets
+    "<created>: <history>"; default "cpd_sweep.simulate")."""
     time = result.traces[0]
     data = {}
     for i, var in enumerate(TRACE_VARS[1:], start=1):
         data[var.name] = ("time", result.traces[i], {"units": var.units,
                                                        "long_name": var.long_name})
     for i, var in enumerate(SUMMARY_VARS):
-        data[var.name] = ((), result.summary[i], {"units": var.units, "long_name": var.long_name,
-                                                  "window": f"t >= {solver.t_transient} s"})
+        data[var.name] = ((), result.summary[i],
+                          var_attrs(var, window=f"t >= {solver.t_transient} s"))
     table = severity or load_table()
     grades = grade(dict(zip(SUMMARY_NAMES, result.summary)), table)
     for var in GRADE_VARS:
         value = grades[var.name]
         value = np.int8(value) if var.name.endswith("_level") else str(value)
-        data[var.name] = ((), value, {"units": var.units, "long_name": var.long_name}
-                          if var.units else {"long_name": var.long_name})
+        data[var.name] = ((), value, var_attrs(var, **LEVEL_FLAGS)
+                          if var.name.endswith("_level") else var_attrs(var))
     for name, (value, attrs) in regime_variables(grades).items():
         data[name] = ((), np.int8(value), attrs)
     data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
     data["numerical_chatter"] = ((), np.int8(chatter_flag(result)), CHATTER_ATTRS)
-    coords = {"time": ("time", time, {"units": "s", "long_name": "time",
-                                      "standard_name": "time"})}
+    coords = {"time": ("time", time, TIME_ATTRS),
+              **window_coords(float(solver.t_transient), float(solver.t_end))}
     if result.final_state is not None:
         data.update(state_variables(result.final_state))
         coords.update(state_coords(result.final_state))
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(provenance_attrs())
+    ds.attrs["history"] = f"{ds.attrs['created']}: {history or 'cpd_sweep.simulate'}"
     ds.attrs.update({
         "title": title,
         "case_toml": case_text,

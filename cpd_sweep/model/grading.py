@@ -42,6 +42,11 @@ GRADE_VARS = (
     MetricVar("axial_band", "", "axial vibration severity band: safe, moderate or severe"),
     MetricVar("torsional_band", "", "torsional vibration severity band: safe, moderate or severe"),
 )
+LEVEL_FLAGS = {
+    "flag_values": np.arange(UNKNOWN_LEVEL, N_LEVELS, dtype=np.int8),
+    "flag_meanings": "undefined " + " ".join(f"level_{k}" for k in range(N_LEVELS)),
+}
+"""CF flag attributes of the ``*_level`` variables: -1 is "undefined" (a NaN index)."""
 
 
 def _check_thresholds(key, values):

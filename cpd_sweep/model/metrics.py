@@ -22,43 +22,54 @@ from cpd_sweep.numerics.accumulate import CROSSING_BAND, G0, RAD_S_TO_RPM, REVER
 
 @dataclass(frozen=True)
 class MetricVar:
-    """Declaration of one output variable: ``units`` is a UDUNITS string."""
+    """Declaration of one output variable: ``units`` is a UDUNITS string; ``cell_method`` is
+    the CF cell method over the analysis window (``cell_methods = "analysis_time: <method>"``,
+    the window being the scalar coordinate ``analysis_time`` with bounds), empty where the
+    summary is no single CF statistic of one trace."""
 
     name: str
     units: str
     long_name: str
+    cell_method: str = ""
 
 
 SUMMARY_VARS = (
-    MetricVar("Sa", "1", "RMS bit axial acceleration in units of standard gravity "
-              "(g0 = 9.80665 m s-2)"),
+    # Sa in UDUNITS "gravity" (standard gravity g0 = 9.80665 m s-2 exactly): the value is the
+    # RMS acceleration divided by g0, as in the severity table; Sa * 9.80665 is m s-2
+    MetricVar("Sa", "gravity", "RMS bit axial acceleration (in units of standard gravity, "
+              "g0 = 9.80665 m s-2)", "root_mean_square"),
     MetricVar("S1", "1", "bit rotary speed range over twice the surface speed, "
-              "(max - min) / (2 Omega0)"),
-    MetricVar("S2", "percent", "share of time in backward rotation (bit rotary speed < 0)"),
-    MetricVar("stick_fraction", "1", "share of time stuck (|bit rotary speed| < stick_threshold)"),
+              "(max - min) / (2 Omega0)", "range"),
+    MetricVar("S2", "percent", "share of time in backward rotation (bit rotary speed < 0)",
+              "mean"),
+    MetricVar("stick_fraction", "1", "share of time stuck (|bit rotary speed| < "
+              "stick_threshold)", "mean"),
     MetricVar("stick_slip_frequency", "Hz", "stick-slip frequency from upward crossings of "
               "Omega0 with hysteresis (NaN without oscillation)"),
-    MetricVar("bit_speed_max", "rad s-1", "maximum bit rotary speed"),
-    MetricVar("bit_speed_min", "rad s-1", "minimum bit rotary speed"),
-    MetricVar("bit_speed_mean", "rad s-1", "mean bit rotary speed"),
-    MetricVar("bit_speed_max_rpm", "rpm", "maximum bit rotary speed"),
-    MetricVar("bit_speed_min_rpm", "rpm", "minimum bit rotary speed"),
-    MetricVar("bit_speed_mean_rpm", "rpm", "mean bit rotary speed"),
-    MetricVar("bit_axial_velocity_max", "m s-1", "maximum bit axial velocity"),
-    MetricVar("bit_axial_velocity_min", "m s-1", "minimum bit axial velocity"),
-    MetricVar("bit_axial_velocity_mean", "m s-1", "mean bit axial velocity"),
-    MetricVar("rop", "m s-1", "rate of penetration (mean bit axial velocity)"),
-    MetricVar("rop_m_per_h", "m h-1", "rate of penetration (mean bit axial velocity)"),
+    MetricVar("bit_speed_max", "rad s-1", "maximum bit rotary speed", "maximum"),
+    MetricVar("bit_speed_min", "rad s-1", "minimum bit rotary speed", "minimum"),
+    MetricVar("bit_speed_mean", "rad s-1", "mean bit rotary speed", "mean"),
+    MetricVar("bit_speed_max_rpm", "rpm", "maximum bit rotary speed", "maximum"),
+    MetricVar("bit_speed_min_rpm", "rpm", "minimum bit rotary speed", "minimum"),
+    MetricVar("bit_speed_mean_rpm", "rpm", "mean bit rotary speed", "mean"),
+    MetricVar("bit_axial_velocity_max", "m s-1", "maximum bit axial velocity", "maximum"),
+    MetricVar("bit_axial_velocity_min", "m s-1", "minimum bit axial velocity", "minimum"),
+    MetricVar("bit_axial_velocity_mean", "m s-1", "mean bit axial velocity", "mean"),
+    MetricVar("rop", "m s-1", "rate of penetration (mean bit axial velocity)", "mean"),
+    MetricVar("rop_m_per_h", "m h-1", "rate of penetration (mean bit axial velocity)", "mean"),
     MetricVar("penetration", "m", "bit axial displacement, last minus first sample of window"),
-    MetricVar("bounce_fraction", "1", "share of time off bottom (weight on bit <= 0)"),
-    MetricVar("wob_mean", "N", "mean weight on bit"),
-    MetricVar("tob_mean", "N m", "mean torque on bit"),
-    MetricVar("wob_rms_fluctuation", "N", "standard deviation of weight on bit"),
-    MetricVar("tob_rms_fluctuation", "N m", "standard deviation of torque on bit"),
+    MetricVar("bounce_fraction", "1", "share of time off bottom (weight on bit <= 0)", "mean"),
+    MetricVar("wob_mean", "N", "mean weight on bit", "mean"),
+    MetricVar("tob_mean", "N m", "mean torque on bit", "mean"),
+    MetricVar("wob_rms_fluctuation", "N", "standard deviation of weight on bit",
+              "standard_deviation"),
+    MetricVar("tob_rms_fluctuation", "N m", "standard deviation of torque on bit",
+              "standard_deviation"),
     MetricVar("mse", "Pa", "mechanical specific energy (Teale), "
               "mean(WOB)/A + mean(TOB*omega)/(A*ROP) (NaN if ROP <= 0)"),
     MetricVar("S1_slow", "1", "range of the slow bit rotary speed (moving average over one "
-              "impact period; the raw speed without impact) over twice the surface speed"),
+              "impact period; the raw speed without impact) over twice the surface speed",
+              "range"),
     MetricVar("growth_rate", "s-1", "exponential growth (+) or decay (-) rate of the RMS of the "
               f"slow bit rotary speed about its block mean, fitted over {GROWTH_BLOCKS} equal "
               "blocks from growth_fit_start to growth_fit_end (NaN: no oscillation to fit)"),
@@ -68,6 +79,31 @@ SUMMARY_VARS = (
               f"second (hysteresis {REVERSAL_TOL:g} m s-1; NaN for a window of one sample)"),
 )
 SUMMARY_NAMES = tuple(v.name for v in SUMMARY_VARS)
+WINDOW_COORD = "analysis_time"  # the scalar coordinate of the summaries' window
+
+
+def window_coords(start: float, end: float, relative: bool = False) -> dict:
+    """The summaries' analysis window ``[start, end]`` [s] as a CF scalar coordinate
+    (:data:`WINDOW_COORD`, at the window's middle; its extent in ``window_start`` and
+    ``window_end``, as compliance-checker refuses the one-dimensional bounds CF gives a scalar
+    coordinate), for a Dataset's ``coords``; ``relative``: the times count from each point's
+    own start (continuation)."""
+    since = "each point's start" if relative else "the start of the run"
+    return {WINDOW_COORD: ((), 0.5 * (start + end), {
+        "units": "s", "long_name": f"middle of the analysis window of the summaries (time "
+                                   f"since {since})",
+        "window_start": float(start), "window_end": float(end)})}
+
+
+def var_attrs(var: MetricVar, **extra) -> dict:
+    """The NetCDF attributes of a declared variable: ``units`` (none for strings, whose
+    declared units are empty), ``long_name``, ``cell_methods`` if it has a cell method, and
+    ``extra``."""
+    attrs = {"units": var.units} if var.units else {}
+    attrs["long_name"] = var.long_name
+    if var.cell_method:
+        attrs["cell_methods"] = f"{WINDOW_COORD}: {var.cell_method}"
+    return {**attrs, **extra}
 
 
 def _crossing_frequency(t, w, rotary_speed_ref):

@@ -64,7 +64,7 @@ def test_results_file_round_trip(reference, tmp_path):
                                                "long_name": "axial impact load amplitude Fa"}
     assert ds.impact_frequency.dims == ("mode",) and ds.impact_frequency.attrs["units"] == "Hz"
     assert ds.time.attrs["units"] == "s" and ds.time.values[1] == pytest.approx(25 * 2e-4)
-    assert ds.Sa.dims == ("axial_impact_amplitude", "mode") and ds.Sa.attrs["units"] == "1"
+    assert ds.Sa.dims == ("axial_impact_amplitude", "mode") and ds.Sa.attrs["units"] == "gravity"
     assert ds.rop.attrs["units"] == "m s-1" and ds.S2.attrs["units"] == "percent"
     assert ds.bit_rotary_speed.dims == ("axial_impact_amplitude", "mode", "time")
     assert ds.bit_rotary_speed.attrs["units"] == "rad s-1"
