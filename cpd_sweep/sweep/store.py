@@ -14,9 +14,9 @@ import numpy as np
 import xarray as xr
 
 from cpd_sweep.io import write_netcdf
-from cpd_sweep.model.dataset import provenance_attrs
-from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
-from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
+from cpd_sweep.model.dataset import TIME_ATTRS, provenance_attrs
+from cpd_sweep.model.grading import GRADE_VARS, LEVEL_FLAGS, grade, load_table
+from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS, var_attrs, window_coords
 from cpd_sweep.model.outputs import TRACE_NAMES, TRACE_VARS
 from cpd_sweep.model.regime import regime_variables
 from cpd_sweep.sweep.grid import field_of
@@ -48,11 +48,6 @@ def header_for(sweep) -> dict:
             "summary_names": list(SUMMARY_NAMES if out.analysis == "simulation"
                                   else out.summary), "trace_names": list(out.traces),
             "n_time": n_time, "save_state": out.save_state}
-
-
-def _attrs(var, **extra) -> dict:
-    units = {"units": var.units} if var.units else {}  # bands are strings: no units
-    return {**units, "long_name": var.long_name, **extra}
 
 
 def axis_coords(grid) -> dict:
@@ -146,18 +141,23 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
     by_name = dict(zip(SUMMARY_NAMES, summary))
     for var in SUMMARY_VARS:
         if var.name in out.summary:
-            data[var.name] = grid_var(by_name[var.name], _attrs(var, window=window))
+            data[var.name] = grid_var(by_name[var.name], var_attrs(var, window=window))
+    if out.summary:
+        coords.update(window_coords(float(solver.t_transient), float(solver.t_end),
+                                    relative=sweep.continuation is not None))
     table = sweep.severity or load_table()
     graded = grade({k: by_name[k] for k in ("Sa", "S1", "S2")}, table)
     for var in GRADE_VARS:
         vals = graded[var.name]
         vals = vals.astype(np.int8) if vals.dtype.kind == "i" else vals.astype(object)
-        data[var.name] = grid_var(vals, _attrs(var, severity_table=table.description))
+        flags = LEVEL_FLAGS if var.name.endswith("_level") else {}
+        data[var.name] = grid_var(vals, var_attrs(var, severity_table=table.description,
+                                                  **flags))
     for name, (vals, attrs) in regime_variables(by_name).items():
         data[name] = grid_var(vals, attrs)
     for j, name in enumerate(out.traces):
         var = TRACE_VARS[TRACE_NAMES.index(name)]
-        data[name] = (dims + ("time",), traces[j].reshape(shape + (n_time,)), _attrs(var))
+        data[name] = (dims + ("time",), traces[j].reshape(shape + (n_time,)), var_attrs(var))
     data["status"] = grid_var(status, STATUS_ATTRS)
     data["message"] = grid_var(message, {"long_name": "why a point failed, or a warning"})
     data["dt"] = grid_var(dt, {"units": "s", "long_name": "RK4 time step of the point"})
@@ -171,8 +171,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         coords.update(state_dims)
     data.update(parameter_variables(sweep))  # every fixed parameter, with units
     if n_time:
-        coords["time"] = ("time", time_axis, {"units": "s", "long_name": "time",
-                                              "standard_name": "time"})
+        coords["time"] = ("time", time_axis, TIME_ATTRS)
     ds = xr.Dataset(data, coords=coords)
     if out.reference:
         rop = xr.DataArray(by_name["rop"].reshape(shape), coords={d: ds[d] for d in dims},
