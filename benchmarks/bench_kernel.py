@@ -80,7 +80,8 @@ def prepared_run(n_nodes: int, n_steps: int, dt: float = 1e-4, case: dict | None
         summary = np.zeros(len(SUMMARY_NAMES))
         acc = np.zeros(acc_length(slow_samples(rec.omega_impact[0], rec.Fa[0], rec.Ft[0], dt)))
         start = time.perf_counter()
-        status = kernels.integrate(rec[0], tab, y, hist, meta, work, trace, acc, summary)
+        status = kernels.integrate(rec[0], tab, y, hist, meta, work, trace, acc, summary, 0,
+                                   int(rec.n_steps[0]) + 1)
         elapsed = time.perf_counter() - start
         assert status == 0
         run.traces = trace

@@ -45,8 +45,13 @@ def _record(trace, col, t, y, k1, diag, n):
 
 
 @njit_loop
-def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
-    """Integrate one run in place; return a status code.
+def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
+    """Integrate steps ``first <= step < stop`` of one run in place; return a status code.
+    The whole run is ``first, stop = 0, n_steps + 1``; consecutive slices ``[0, s1), [s1, s2),
+    ..., [sk, n_steps + 1)`` with the same arrays give that run bit for bit (``y``, ``hist``,
+    ``meta`` and ``acc`` carry it between slices; the slice with ``first = 0`` resets the
+    accumulators, the one reaching ``n_steps`` finalises ``summary``). After a non-finite
+    slice, do not call it again.
 
     Parameters
     ----------
@@ -60,6 +65,7 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         of ``stride`` (n_out may be 0); step ``k`` is at ``t = t0 + (step0 + k) dt``
     acc : (acc_length(slow_samples(omega_impact, Fa, Ft, dt)),) float64 accumulator scratch
     summary : (N_SUMMARY,) float64 output
+    first, stop : the slice of steps (int)
     Window for the summaries: every step ``n_transient <= step <= n_steps`` (both ends).
     """
     n = chain.shape[1]
@@ -77,12 +83,17 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
     omega0, stick_threshold = p.Omega0, p.stick_threshold
     sector = blade_sector(p)
     n_out = trace.shape[1]
-    col = 0
-    next_record = (-step0) % stride if stride > 0 else -1  # first k: step0 + k = j stride
+    col = 0  # trace columns filled by the steps before ``first``
+    next_record = -1  # the first step k >= first with step0 + k a multiple of stride
+    if stride > 0:
+        if first > 0:
+            col = min((step0 + first - 1) // stride - (step0 + stride - 1) // stride + 1, n_out)
+        next_record = first + (-(step0 + first)) % stride
     status = STATUS_OK
-    acc_reset(acc, max(p.n_steps - p.n_transient + 1, 0),
-              slow_samples(p.omega_impact, p.Fa, p.Ft, dt))
-    for step in range(p.n_steps + 1):
+    if first == 0:
+        acc_reset(acc, max(p.n_steps - p.n_transient + 1, 0),
+                  slow_samples(p.omega_impact, p.Fa, p.Ft, dt))
+    for step in range(first, min(stop, p.n_steps + 1)):
         t = t0 + (step0 + step) * dt  # a restart continues the step count exactly
         # a step is recorded when step0 + step is a multiple of stride (counted, not divided)
         recorded = step == next_record and col < n_out
@@ -118,7 +129,8 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary):
         history_record(hist, meta, t, dt, th0, om0, u0, v0, y[2 * n + b], y[3 * n + b], y[b],
                        y[n + b])
     if status == STATUS_OK:
-        acc_finalize(acc, omega0, p.a, summary)
+        if stop > p.n_steps:
+            acc_finalize(acc, omega0, p.a, summary)
     else:  # the time row stays the sample times: a sweep's shared time axis may come from here
         for c in range(col, n_out):
             trace[0, c] = c * p.stride * dt

@@ -169,12 +169,17 @@ def check_start(p, solver: Solver, start: State | None, n_nodes: int | None = No
                          "on the continued time axis")
 
 
+PROGRESS_SLICE_S = 5.0  # s of simulated time per kernel call when progress is reported
+
+
 def run_point(p, solver: Solver = Solver(), output: Output = Output(),
-              start: State | None = None) -> RunResult:
+              start: State | None = None, progress=None) -> RunResult:
     """Simulate one parameter set; never raises for a run that goes non-finite (status).
 
     ``start``: the saved state to start from, required by ``p.initial_state = "file"`` (and
-    only then); the run continues its time axis to ``solver.t_end``."""
+    only then); the run continues its time axis to ``solver.t_end``. ``progress``: called as
+    ``progress(t, t_end)`` [s, simulated] after every PROGRESS_SLICE_S of simulated time (the
+    kernel then runs in slices: the same result, bit for bit)."""
     check_solver(solver)
     check_output(output)
     chain = build_chain(p)
@@ -199,8 +204,16 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
     summary = np.full(len(SUMMARY_NAMES), np.nan)
     work = np.zeros((6, max(4 * n, n + N_DIAG)))
     acc = np.zeros(acc_length(slow_samples(rec.omega_impact[0], rec.Fa[0], rec.Ft[0], dt)))
-    status = kernels.integrate(rec[0], chain_table(p, chain), y, hist, meta, work, traces,
-                               acc, summary)
+    table, stop = chain_table(p, chain), n_steps + 1
+    size = stop if progress is None else max(1, math.ceil(PROGRESS_SLICE_S / dt))
+    status, first = 0, 0
+    while first < stop and status == 0:
+        last = min(first + size, stop)
+        status = kernels.integrate(rec[0], table, y, hist, meta, work, traces, acc, summary,
+                                   first, last)
+        first = last
+        if progress is not None:
+            progress(t0 + (step0 + min(last, n_steps)) * dt, solver.t_end)
     chatter = chatter_warning(p, chain, dt, summary[REVERSAL_RATE])
     return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[M_OUT_OF_RANGE]), n,
                      final_state(y, hist, meta, t0, step0 + n_steps, dt),
