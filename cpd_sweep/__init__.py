@@ -14,17 +14,30 @@ loop); ``model`` (one run: parameters, chain, initial state, run_point, metrics,
 on dask, journal, results store); ``study`` (the paper's claims, calibration, plots); and on
 top ``run`` and ``cli``, which may import everything.
 """
-from cpd_sweep.config import load_case
-from cpd_sweep.model.params import Params, make_params
-from cpd_sweep.model.root_dataset import stability_roots
-from cpd_sweep.model.solver import Output, Solver, Status
-from cpd_sweep.run import run_case, simulate
-from cpd_sweep.sweep.api import make_sweep, run_grid
-from cpd_sweep.sweep.engine import run_sweep
-from cpd_sweep.sweep.summaries import UserSummary
-from cpd_sweep.sweep.sweepfile import load_sweep
+from importlib import import_module
 
-__all__ = ["simulate", "run_case", "run_sweep", "load_sweep", "run_grid", "make_sweep",
-           "UserSummary", "make_params", "Params", "Solver",
-           "Output", "Status", "load_case", "stability_roots"]
+# The public names, imported on first use (PEP 562) so that ``import cpd_sweep`` and the
+# command line's first output (``--help``, ``--version``, a sweep's first progress line) do not
+# wait seconds for numba, xarray and dask.
+_API = {"simulate": "cpd_sweep.run", "run_case": "cpd_sweep.run",
+        "run_sweep": "cpd_sweep.sweep.engine", "load_sweep": "cpd_sweep.sweep.sweepfile",
+        "run_grid": "cpd_sweep.sweep.api", "make_sweep": "cpd_sweep.sweep.api",
+        "UserSummary": "cpd_sweep.sweep.summaries",
+        "make_params": "cpd_sweep.model.params", "Params": "cpd_sweep.model.params",
+        "Solver": "cpd_sweep.model.solver", "Output": "cpd_sweep.model.solver",
+        "Status": "cpd_sweep.model.solver", "load_case": "cpd_sweep.config",
+        "stability_roots": "cpd_sweep.model.root_dataset"}
+__all__ = list(_API)
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    if name in _API:
+        value = getattr(import_module(_API[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'cpd_sweep' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_API))

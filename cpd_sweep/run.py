@@ -24,7 +24,8 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
              output: Output | None = None, *,
              initial: str | Path | xr.Dataset | State | None = None,
              initial_point: dict | None = None, title: str = "cpd_sweep run",
-             case_text: str = "", severity=None, history: str = "") -> xr.Dataset:
+             case_text: str = "", severity=None, history: str = "",
+             progress=None) -> xr.Dataset:
     """Simulate one parameter set and return a labelled Dataset.
 
     Parameters
@@ -34,6 +35,8 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
     output : Output (trace stride); default ``Output()``
     severity : grading.SeverityTable for the levels and bands; default the shipped table
     history : the command that made the run, for the file's ``history`` attribute
+    progress : called as ``progress(t, t_end)`` [s, simulated] every few seconds of simulated
+        time (``model.point.PROGRESS_SLICE_S``; the result is the same, bit for bit)
     initial : start from a saved final state instead of ``params.initial_state``'s built one:
         a result file, a result Dataset or a ``state.State`` (``initial_state`` becomes
         "file"; the perturbation parameters do not apply). ``solver.t_end`` is then on the
@@ -56,7 +59,7 @@ def simulate(params: Params | dict | None = None, solver: Solver | None = None,
     if initial is not None:
         start = read_state(initial, initial_point)
         params = params.replace(initial_state="file")
-    result = run_point(params, solver, output, start)
+    result = run_point(params, solver, output, start, progress=progress)
     return run_dataset(result, params, solver, output, title=title, case_text=case_text,
                        severity=severity, start_source=_describe(start, initial_point),
                        history=history)
@@ -70,11 +73,12 @@ def _describe(start: State | None, point: dict | None) -> str:
 
 
 def run_case(case: Case | str | Path, out_path: str | Path,
-             source: str | Path | None = None, history: str = "") -> xr.Dataset:
+             source: str | Path | None = None, history: str = "",
+             progress=None) -> xr.Dataset:
     """Run a case file (or a parsed :class:`Case`, read from ``source``) and write its NetCDF
     file atomically, holding the output's lock (:mod:`cpd_sweep.lock`) for the run.
     ``history`` is the command line for the file's ``history`` attribute (default
-    ``cpd_sweep.run_case <source>``).
+    ``cpd_sweep.run_case <source>``); ``progress`` as in :func:`simulate`.
 
     Bad settings or an unusable ``out_path`` raise ValueError before anything runs;
     :class:`cpd_sweep.io.OutputError` if ``out_path`` is the case file itself, or another run
@@ -89,6 +93,7 @@ def run_case(case: Case | str | Path, out_path: str | Path,
                       initial_point=case.initial_point,
                       title=f"{case.name}: {case.description}".rstrip(": "),
                       case_text=case.text, severity=case.severity,
-                      history=history or f"cpd_sweep.run_case {source or case.name}")
+                      history=history or f"cpd_sweep.run_case {source or case.name}",
+                      progress=progress)
         write_netcdf(ds, out_path)
     return ds

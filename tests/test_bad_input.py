@@ -253,10 +253,18 @@ def _argv(text, extra, tmp_path, ro):
     return command + [str(f)] + options, fill
 
 
+def _after_announce(err: str) -> str:
+    """The first line of stderr after the run's opening "<name>: reading <file>, then ..."
+    line (printed before the checks, so that a run says something within a second)."""
+    lines = [line for line in err.splitlines() if ": reading " not in line
+             or not line.endswith(" ...")]
+    return lines[0] if lines else ""
+
+
 def _assert_refused(code, out, err, words, fill, before, tmp_path):
     assert code == 2, (code, err)
     assert "Traceback" not in out + err
-    first = err.splitlines()[0] if err else ""
+    first = _after_announce(err)
     assert first.startswith("error: "), err
     for w in words:
         assert fill(w) in first, (w, first)
@@ -340,7 +348,7 @@ def test_compare_refuses_a_file_that_is_not_the_study(k, tmp_path, capsys):
     code = cli.main(["compare", str(results), "-o", str(table)])
     out, err = capsys.readouterr()
     assert code == 2 and "Traceback" not in out + err
-    first = err.splitlines()[0]
+    first = _after_announce(err)
     assert first.startswith(f"error: {results}/") and all(w in first for w in words), first
     assert _layout(tmp_path) == before
 

@@ -10,6 +10,7 @@ stability limit, held to one thread so its rounding cannot depend on the schedul
 """
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +31,7 @@ from cpd_sweep.sweep.schedule import (
     cluster_threads,
     prime_limits,
     scheduler_client,
+    starting_line,
 )
 from cpd_sweep.sweep.summaries import add_summaries
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_chunk_size, load_sweep
@@ -128,6 +130,9 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
     on_disk = found.points if resumed else {}
     todo = [i for i in range(sweep.grid.size) if i not in on_disk]
     stability = sweep.output.analysis == "stability"  # no kernel runs: nothing to warm up
+    if todo and not quiet:
+        print(starting_line(sweep.name, compute, len(todo), len(on_disk), not stability),
+              file=sys.stderr, flush=True)
     with scheduler_client(compute, warm=bool(todo) and not stability, quiet=quiet) as client:
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed

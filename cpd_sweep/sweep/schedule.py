@@ -107,6 +107,21 @@ class Progress:
             self.stream.write("\n")
 
 
+def starting_line(name: str, compute: Compute, n_todo: int, n_on_disk: int,
+                  kernel: bool = True) -> str:
+    """The first progress line of a sweep, printed before the workers start: what is done
+    while they start and load (or compile) the kernel, which takes seconds to a minute."""
+    if compute.scheduler == "synchronous":
+        where = "running in this process"
+    elif is_address(compute.scheduler):
+        where = f"connecting to the dask scheduler at {compute.scheduler}"
+    else:
+        where = f"starting {compute.workers} {compute.scheduler} worker(s)"
+    load = (", loading the compiled kernel (compiled once per source version, about a minute "
+            "the first time)") if kernel else ""
+    return f"{name}: {n_todo} points to compute ({n_on_disk} on disk); {where}{load} ..."
+
+
 def _duration(s: float) -> str:
     if not math.isfinite(s):
         return "?"

@@ -105,7 +105,8 @@ def test_an_output_that_is_the_input_file_is_refused(tmp_path, capsys, kind, tex
     elif kind == "hardlink":
         os.link(f, out)
     assert cli.main([str(f), "-o", str(out)]) == 2
-    err = capsys.readouterr().err
+    opening, err = capsys.readouterr().err.split("\n", 1)  # "tiny: reading ..., then ...", then
+    assert opening.startswith(f"tiny: reading {f}, then ")
     assert err.startswith(f"error: -o {out}: is the input file") and "Traceback" not in err
     assert f.read_text() == text and not journal_path(out).exists()
 
