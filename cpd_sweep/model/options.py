@@ -29,7 +29,7 @@ STATIC_FRICTION_LAWS = ("none", "karnopp")
 AXIAL_CONTACT_LAWS = ("paper", "set_valued")
 
 _DRAG_SOURCE = ("0: the paper has no absolute damping; viscous mud drag of the reference "
-                "models (Aarsnes and van de Wouw 2019), issue 13")
+                "models (Aarsnes and van de Wouw 2019)")
 
 
 def option_fields(F) -> tuple:
@@ -54,7 +54,7 @@ def option_fields(F) -> tuple:
         F("static_friction", "", "none", "stick law at the bit: none (the paper: sgn(0) = 0) "
           "or karnopp (held below static_friction_speed while the torque on it stays inside "
           "the breakaway range)", choices=STATIC_FRICTION_LAWS,
-          source="karnopp: Karnopp (1985), as in the reference models (issue 13)"),
+          source="karnopp: Karnopp (1985), as in the reference models"),
         F("static_friction_speed", "rad s-1", 0.05, "Karnopp band: bit rotary speeds below "
           "this may stick (must exceed the speed change of one step)", 0.0, 10.0, True),
         F("static_friction_ratio", "1", 1.0, "static over dynamic wear-flat friction torque "

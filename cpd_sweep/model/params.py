@@ -3,7 +3,7 @@
 The declaration feeds validation (:func:`validate`), the defaults of :class:`Params`, the TOML
 keys and the ``units`` / ``long_name`` attributes of sweep coordinates. All values are SI.
 Where a value is not in the paper, ``source`` says where it comes from (see
-``../shared/reference/parameters.md`` for the reconstruction of the paper's lost Tables 1-3 and
+``docs/parameters.md`` for every default with its source and confidence, and
 ``cpd_sweep/presets/*.toml`` for the named parameter sets).
 """
 from __future__ import annotations
@@ -72,9 +72,9 @@ SCHEMA: tuple[Field, ...] = (
       0.0, 3000.0, source="Ritto-school convention"),
     F("gravity", "m s-2", 9.81, "acceleration of gravity g", 0.0, 100.0),
     F("rayleigh_alpha", "s-1", 0.1, "Rayleigh damping coefficient alpha (c = alpha m + beta k)",
-      0.0, 1e3, source="assumed (parameters.md Table 2)"),
+      0.0, 1e3, source="assumed (docs/parameters.md)"),
     F("rayleigh_beta", "s", 1e-4, "Rayleigh damping coefficient beta", 0.0, 1.0,
-      source="assumed (parameters.md Table 2)"),
+      source="assumed (docs/parameters.md)"),
     # --- string geometry (two standard sections, top to bottom: pipe then collars) ---
     F("pipe_length", "m", 1800.0, "total length of drill pipe L_p", 0.0, 2e4, True,
       source="inferred: 1800 m pipe + 200 m collars = 80 elements of 25 m"),
@@ -123,8 +123,7 @@ SCHEMA: tuple[Field, ...] = (
       choices=("sine", "rectified_sine", "half_sine"), source="paper Fig. 6: sinusoidal"),
     F("impact_start_time", "s", 0.0, "time at which the CPD tool starts (the amplitudes begin "
       "to rise)", 0.0, 1e7,
-      source="0: on from t = 0, as in the paper; later starts let stick-slip develop first "
-             "(issue 11)"),
+      source="0: on from t = 0, as in the paper; later starts let stick-slip develop first"),
     F("impact_ramp_time", "s", 0.0, "duration of the C2 smoothstep ramp of the amplitudes from "
       "0 to 1 at the start (and from 1 to 0 at the stop)", 0.0, 1e6,
       source="0: switched on abruptly, as in the paper; a ramp of a few impact periods removes "
