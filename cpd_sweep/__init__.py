@@ -36,7 +36,12 @@ def __getattr__(name: str):
         value = getattr(import_module(_API[name]), name)
         globals()[name] = value
         return value
-    raise AttributeError(f"module 'cpd_sweep' has no attribute {name!r}")
+    try:  # a subpackage or module as an attribute (``cpd_sweep.study``), as before
+        return import_module(f"{__name__}.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":  # a module that exists but fails to import
+            raise
+        raise AttributeError(f"module 'cpd_sweep' has no attribute {name!r}") from None
 
 
 def __dir__():

@@ -11,28 +11,28 @@ from cpd_sweep.cli.common import PROG, add_compute, command_line, count, error
 SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size", "max_points")
 
 
+_COMMANDS = (
+    ("run", "run a case file or a sweep file (decided by its content)",
+     "Run a case file ([case]: one run, written to results/<file stem>.nc) or a sweep file "
+     "([sweep]: a grid of runs, written to results/<sweep name>.nc). The sweep options apply "
+     "to sweep files only.", "TOML file with [case] or [sweep]", "case stem or sweep name"),
+    ("sweep", "run a sweep file",
+     "Run a sweep file ([sweep]: a grid of runs over its [axes], on dask workers) and write "
+     "one NetCDF file over the grid. Progress goes to stderr; an interrupted sweep keeps its "
+     "finished points (continue with --resume).", "TOML file with a [sweep] table",
+     "sweep name"),
+)
+
+
 def add_parsers(sub) -> None:
     """The ``run`` parser (case or sweep file) and the ``sweep`` parser (sweep files only)."""
-    p = sub.add_parser("run", help="run a case file or a sweep file (decided by its content)",
-                       description="Run a case file ([case]: one run, written to "
-                                   "results/<file stem>.nc) or a sweep file ([sweep]: a grid "
-                                   "of runs, written to results/<sweep name>.nc). The sweep "
-                                   "options apply to sweep files only.")
-    p.add_argument("file", type=Path, help="TOML file with [case] or [sweep]")
-    p.add_argument("-o", "--output", type=Path, default=None,
-                   help="NetCDF path (default: results/<case stem or sweep name>.nc)")
-    _sweep_options(p.add_argument_group("sweep options"))
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
-    p = sub.add_parser("sweep", help="run a sweep file",
-                       description="Run a sweep file ([sweep]: a grid of runs over its "
-                                   "[axes], on dask workers) and write one NetCDF file over "
-                                   "the grid. Progress goes to stderr; an interrupted sweep "
-                                   "keeps its finished points (continue with --resume).")
-    p.add_argument("file", type=Path, help="TOML file with a [sweep] table")
-    p.add_argument("-o", "--output", type=Path, default=None,
-                   help="NetCDF path (default: results/<sweep name>.nc)")
-    _sweep_options(p)
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    for name, short, description, file_help, default in _COMMANDS:
+        p = sub.add_parser(name, help=short, description=description)
+        p.add_argument("file", type=Path, help=file_help)
+        p.add_argument("-o", "--output", type=Path, default=None,
+                       help=f"NetCDF path (default: results/<{default}>.nc)")
+        _sweep_options(p.add_argument_group("sweep options") if name == "run" else p)
+        p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
 
 def _sweep_options(g) -> None:
