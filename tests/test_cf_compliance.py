@@ -4,7 +4,7 @@ a single-run file and a sweep file (numeric and label axes, traces, the referenc
 The one failure allowed is compliance-checker's own rule that a dimension called ``time`` must
 carry ``standard_name = "time"``, which would require calendar units ("s since <epoch>") and
 turn the simulated time into dates in every reader; CF itself identifies a time coordinate by
-such units and names no dimension (docs/output.md, "CF conventions").
+such units and names no dimension (docs/sweeps.md, "CF conventions of the result files").
 """
 import json
 
