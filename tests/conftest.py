@@ -68,7 +68,7 @@ SLOW = (
     "layout",
     # whole commands in subprocesses and on dask clusters, kills and resumes
     "tests/study/test_calibrate.py::test_command_line",
-    "tests/study/test_notebooks.py::test_notebook_runs_on_results",
+    "tests/study/test_notebooks.py",  # every notebook in a Jupyter kernel
     "tests/study/test_plots.py::test_cli_plot",
     "tests/test_bad_input.py::test_no_traceback_reaches_the_terminal",
     "tests/test_io_cli.py::test_cli_end_to_end",
