@@ -63,7 +63,7 @@ def option_fields(F) -> tuple:
           "the switch H(v_b) with H(0) = 1, set_valued = held while the force on it stays "
           "inside [0, sigma a l] (caught within one step)", choices=AXIAL_CONTACT_LAWS,
           source="set_valued: the reference code of Aarsnes and van de Wouw (2019) clamps "
-                 "W_f to the force balance at rest (issue 13)"),
+                 "W_f to the force balance at rest"),
     )
 
 
