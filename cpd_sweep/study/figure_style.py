@@ -38,7 +38,7 @@ def pyplot():
 def display_units(units: str, values=None) -> tuple[float, str]:
     """``(factor, units)`` to show values stored in ``units``: Pa -> MPa (from 0.1 MPa),
     N -> kN and N m -> kN m always (the paper's units, the same in every figure), m s-1 ->
-    m/s, rad s-1 -> rpm; else unchanged."""
+    m/s, rad s-1 -> rpm, gravity (CF's standard gravity, Sa) -> g; else unchanged."""
     vals = np.asarray([] if values is None else values)
     vals = vals[np.isfinite(vals)] if vals.dtype.kind in "fiu" else np.asarray([])
     big = float(np.max(np.abs(vals))) if vals.size else np.inf  # no values: convert
@@ -50,6 +50,8 @@ def display_units(units: str, values=None) -> tuple[float, str]:
         return 1.0, "m/s"
     if units == "rad s-1":
         return 30.0 / np.pi, "rpm"
+    if units == "gravity":
+        return 1.0, "g"
     return 1.0, units
 
 

@@ -19,8 +19,8 @@ from cpd_sweep.study.figure_style import (BAND_NOTE, FAILED_LABEL, FAILED_STYLE,
 from cpd_sweep.study.trace_plots import TRACE_PANELS, plot_traces
 
 BAND_COLOURS = {"safe": "#d9f0d3", "moderate": "#fee8c8", "severe": "#f4cccc"}
-# (variable, severity index whose bands shade the panel, axis label). Sa is stored with units
-# "1" (its long_name says "in units of standard gravity"): the label says [g].
+# (variable, severity index whose bands shade the panel, axis label). Sa is stored in CF's
+# units "gravity" (9.80665 m s-2): the label says [g].
 STUDY_PANELS = (("Sa", "Sa", "Sa, RMS bit axial acceleration [g]"),
                 ("S1", "S1", "S1, bit speed range / (2 Ω0) [-]"))
 

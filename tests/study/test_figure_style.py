@@ -33,6 +33,7 @@ def test_forces_are_in_kilonewton_whatever_their_size():
     assert fs.display_units("N m", [0.0, 500.0]) == (1e-3, "kN m")
     assert fs.display_units("Pa", [1e8]) == (1e-6, "MPa")
     assert fs.display_units("m s-1", [2e-3]) == (1.0, "m/s")
+    assert fs.display_units("gravity", [0.3]) == (1.0, "g")  # CF standard gravity, Sa
     factor, units = fs.display_units("rad s-1")
     assert units == "rpm" and 2 * np.pi * factor == pytest.approx(60.0)
 
