@@ -23,7 +23,8 @@ import time
 from pathlib import Path
 
 COMMANDS = ("run", "sweep", "plot", "calibrate", "compare")
-SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size", "max_points")
+SWEEP_ONLY = ("dry_run", "resume", "fresh", "extend", "scheduler", "workers", "chunk_size",
+              "max_points")
 
 
 def _chunk_size(text: str | None):
@@ -79,7 +80,9 @@ def _parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=text)
         p.add_argument("file", type=Path, help="TOML file with [case] or [sweep]")
         p.add_argument("-o", "--output", type=Path, default=None,
-                       help="NetCDF path (default: results/<case stem or sweep name>.nc)")
+                       help="results path, .nc (NetCDF) or .zarr (a zarr store, written as "
+                            "points finish) (default: [output] path, else "
+                            "results/<case stem or sweep name>.nc)")
         g = p.add_argument_group("sweep options")
         g.add_argument("--dry-run", action="store_true",
                        help="print grid size, cost and output size; run nothing")
@@ -87,6 +90,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="continue an interrupted sweep (refused if the file changed)")
         g.add_argument("--fresh", action="store_true",
                        help="discard the journal of an interrupted sweep and start over")
+        g.add_argument("--extend", action="store_true",
+                       help="the output holds the results of this sweep file with fewer "
+                            "axis values: compute only the new points, write one file")
         g.add_argument("--scheduler", default=None,
                        help="distributed (default), synchronous, threads, processes, or the "
                             "address tcp://host:port of a running dask scheduler")
@@ -204,6 +210,7 @@ def _sweep(args, argv) -> int:
             return _dry_run(sweep, args)
         run = execute(sweep, args.output, scheduler=args.scheduler, workers=args.workers,
                       chunk_size=chunk_size, resume=args.resume, fresh=args.fresh,
+                      extend=args.extend,
                       quiet=args.quiet,
                       command="python -m cpd_sweep " + " ".join(map(shlex.quote, argv)))
     except IncompleteSweep as exc:
@@ -243,7 +250,8 @@ def _dry_run(sweep, args) -> int:
     c = sweep.compute
     sched = args.scheduler or c.scheduler
     workers = 1 if sched == "synchronous" else args.workers or c.workers
-    target = args.output or Path("results") / f"{sweep.name}.nc"
+    from cpd_sweep.sweep.engine import default_output
+    target = args.output or default_output(sweep)
     compute = Compute(sched, workers, args.chunk_size or c.chunk_size)
     stability = out.analysis == "stability"
     costs = None if stability else point_costs(grid, sweep.preset, sweep.solver, exact=True)

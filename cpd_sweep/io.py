@@ -1,15 +1,17 @@
-"""NetCDF output: compression, float32 traces where asked, and atomic replacement.
+"""Results output: NetCDF (default) or a zarr store, chosen by the path's suffix.
 
 A result file is written to a temporary name in the target folder, flushed, and moved over the
 target with ``os.replace`` (atomic on POSIX), and the folder is synced so the rename survives a
-crash: a run that fails or is killed never leaves a partial file over an existing one.
-A full disk is reported as :class:`OutputError` naming the file being written.
+crash: a run that fails or is killed never leaves a partial file over an existing one. A zarr
+store (a folder) is written the same way, to a temporary folder swapped in by renames
+(:func:`write_zarr`). A full disk is reported as :class:`OutputError` naming the file.
 """
 from __future__ import annotations
 
 import errno
 import os
 import re
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -18,6 +20,8 @@ import xarray as xr
 # Free space [bytes] under which a failed NetCDF write counts as "disk full": HDF5 reports
 # ENOSPC only as "NetCDF: HDF error", so the folder's free space tells.
 NEARLY_FULL_BYTES = 1 << 20
+# the results formats, by the output path's suffix (a path without a suffix: NetCDF)
+RESULT_SUFFIXES = {".nc": "netcdf", ".zarr": "zarr"}
 
 
 class OutputError(OSError):
@@ -62,15 +66,38 @@ def refuse_input_as_output(out: str | Path, source: str | Path | None) -> None:
                           "(e.g. results/<name>.nc)")
 
 
+def results_format(path: str | Path, key: str = "-o") -> str:
+    """``"netcdf"`` or ``"zarr"`` for a results path, by its suffix (none: NetCDF); any other
+    suffix is a ValueError naming ``key`` and the allowed suffixes."""
+    suffix = Path(path).suffix.lower()
+    if not suffix:
+        return "netcdf"
+    if suffix not in RESULT_SUFFIXES:
+        raise ValueError(f"{key} = {str(path)!r}: unknown results format {suffix!r}; allowed "
+                         f"suffixes: {', '.join(RESULT_SUFFIXES)} (NetCDF, zarr store)")
+    return RESULT_SUFFIXES[suffix]
+
+
+def open_results(path: str | Path) -> xr.Dataset:
+    """Load a results file or zarr store (by its suffix) into memory."""
+    if results_format(path) == "zarr":
+        return xr.load_dataset(path, engine="zarr")
+    return xr.load_dataset(path)
+
+
 def clear_temporaries(out: str | Path) -> None:
-    """Remove the temporary files a killed writer of ``out`` left (``<out>.XXXXXXXX.tmp``,
-    see :func:`write_netcdf`); call only while holding the output's lock."""
+    """Remove the temporary files (and zarr folders) a killed writer of ``out`` left
+    (``<out>.XXXXXXXX.tmp``, see :func:`write_netcdf`, :func:`write_zarr`); call only while
+    holding the output's lock."""
     out = Path(out)
     pattern = re.compile(re.escape(out.name) + r"\.[a-z0-9_]{8}\.tmp")
     if out.parent.is_dir():
         for stale in out.parent.iterdir():
             if pattern.fullmatch(stale.name):
-                stale.unlink(missing_ok=True)
+                if stale.is_dir() and not stale.is_symlink():
+                    shutil.rmtree(stale, ignore_errors=True)
+                else:
+                    stale.unlink(missing_ok=True)
 
 
 def encoding_for(ds: xr.Dataset, float32: bool = False) -> dict:
@@ -130,3 +157,48 @@ def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> 
         raise
     return path
 
+
+
+def write_zarr(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write ``ds`` as a zarr store at ``path`` atomically: into a temporary folder beside it,
+    then swapped in by renames (the old store, or a file of that name, is moved aside first
+    and removed after). A kill leaves ``path`` as it was, absent, or complete, and the
+    temporary folders for :func:`clear_temporaries`."""
+    import warnings
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent))
+    # fixed-width strings as variable-length ones: zarr v3 specifies only the latter
+    ds = ds.copy().assign({n: v.astype(object) for n, v in ds.data_vars.items()
+                           if v.dtype.kind == "U"})
+    try:
+        with warnings.catch_warnings():  # zarr v3 has no consolidated metadata in its spec
+            warnings.filterwarnings("ignore", message="Consolidated metadata")
+            ds.to_zarr(tmp, mode="w", consolidated=True, zarr_format=3)
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes 0700
+        if path.exists() or path.is_symlink():
+            old = Path(tempfile.mkdtemp(prefix=path.name + ".", suffix=".tmp",
+                                        dir=path.parent))
+            if path.is_dir() and not path.is_symlink():
+                os.rename(path, old)  # onto the empty folder: atomic
+            else:
+                os.replace(path, old / path.name)
+            os.rename(tmp, path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(tmp, path)
+        fsync_dir(path.parent)
+    except BaseException as exc:
+        full = is_no_space(exc, path.parent)
+        shutil.rmtree(tmp, ignore_errors=True)
+        if full:
+            raise no_space(path) from exc
+        raise
+    return path
+
+
+def write_results_file(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
+    """Write ``ds`` atomically as NetCDF or as a zarr store, by ``path``'s suffix."""
+    if results_format(path) == "zarr":
+        return write_zarr(ds, path)
+    return write_netcdf(ds, path, float32=float32)

@@ -10,7 +10,7 @@ from pathlib import Path
 import xarray as xr
 
 from cpd_sweep.config import Case, load_case
-from cpd_sweep.io import refuse_input_as_output, write_netcdf
+from cpd_sweep.io import refuse_input_as_output, write_results_file
 from cpd_sweep.lock import output_lock
 from cpd_sweep.model.dataset import run_dataset
 from cpd_sweep.model.params import Params, make_params
@@ -85,5 +85,5 @@ def run_case(case: Case | str | Path, out_path: str | Path,
                       initial_point=case.initial_point,
                       title=f"{case.name}: {case.description}".rstrip(": "),
                       case_text=case.text, severity=case.severity)
-        write_netcdf(ds, out_path)
+        write_results_file(ds, out_path)  # NetCDF, or a zarr store for -o x.zarr
     return ds

@@ -14,13 +14,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cpd_sweep.io import clear_temporaries, refuse_input_as_output
+from cpd_sweep.io import clear_temporaries, open_results, refuse_input_as_output
 from cpd_sweep.lock import output_lock
 from cpd_sweep.model.dataset import git_commit
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.sweep import store
 from cpd_sweep.sweep.journal import Journal, PointStatus, check_resumable, journal_path
 from cpd_sweep.sweep.continuation import line_segments, run_segment, segment_size
+from cpd_sweep.sweep.extend import prior_points, provenance
 from cpd_sweep.sweep.preflight import check_sweep
 from cpd_sweep.sweep.schedule import (
     Progress,
@@ -59,12 +60,14 @@ class SweepRun:
 def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
             scheduler: str | None = None, workers: int | None = None,
             chunk_size: int | str | None = None, resume: bool = False, fresh: bool = False,
-            quiet: bool = False, command: str = "") -> SweepRun:
+            quiet: bool = False, command: str = "", extend: bool = False) -> SweepRun:
     """Run (or resume) a sweep and write its results file; see :func:`run_sweep`.
 
     Order, so that a refused or failed start changes nothing: the arguments, the output is
     not the input, the output's lock (:mod:`cpd_sweep.lock`), the journal's state, the
-    scheduler answering, and only then the journal is created (or continued)."""
+    scheduler answering, and only then the journal is created (or continued). ``extend``:
+    the results at ``out`` were made by an earlier version of the sweep file with fewer axis
+    values; only the new points are computed (:mod:`cpd_sweep.sweep.extend`)."""
     t0 = time.perf_counter()
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep)
@@ -79,20 +82,20 @@ def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
     c = sweep.compute
     compute = Compute(scheduler or c.scheduler, c.workers if workers is None else workers,
                       c.chunk_size if chunk_size is None else chunk_size)
-    out = Path(out) if out else Path("results") / f"{sweep.name}.nc"
+    out = Path(out) if out else default_output(sweep)
     refuse_input_as_output(out, sweep.path)
     # before the lock and the journal, so a refused start leaves nothing behind
     check_sweep(sweep, out, compute)
     with output_lock(out):
-        return _execute_locked(sweep, out, compute, resume, fresh, quiet, command, t0)
+        return _execute_locked(sweep, out, compute, resume, fresh, quiet, command, t0,
+                               extend)
 
 
 def completed_results(out: Path, sweep: Sweep):
     """The results file ``out`` as a Dataset if it holds every point of this very sweep file
     (same sha256, nothing pending), else None."""
-    import xarray as xr
     try:
-        ds = xr.load_dataset(out)
+        ds = open_results(out)
     except Exception:  # noqa: BLE001 (absent, torn or not NetCDF: not a complete result)
         return None
     done = (ds.attrs.get("sweep_sha256") == sweep.sha256 and "status" in ds
@@ -102,17 +105,21 @@ def completed_results(out: Path, sweep: Sweep):
 
 
 def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fresh: bool,
-                    quiet: bool, command: str, t0: float) -> SweepRun:
+                    quiet: bool, command: str, t0: float, extend: bool = False) -> SweepRun:
     jpath = journal_path(out)
     header = store.header_for(sweep)
     found = None  # what a journal to continue holds
+    prior = {}  # --extend: the points of the results being extended, at their new indices
     if jpath.exists():  # we hold the lock: no live run writes it, so it is an interrupted run
         if not (resume or fresh):
             raise ValueError(f"{jpath} holds an interrupted run of this sweep: continue it "
                              "with --resume, or discard it with --fresh")
         if resume:
             found = check_resumable(jpath, header)
-    elif resume:
+    if extend and found is None:  # (a killed extension resumes from its journal)
+        prior, more = prior_points(out, sweep)
+        header = {**header, **more}
+    elif resume and not jpath.exists():
         ds = completed_results(out, sweep)
         if ds is None:
             raise ValueError(f"--resume: no interrupted run of this sweep writes {out} (no "
@@ -123,13 +130,15 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         return SweepRun(ds, out, sweep.grid.size, sweep.grid.size, 0, failures,
                         {"total": time.perf_counter() - t0}, nothing_to_resume=True)
     resumed = found is not None
-    on_disk = found.points if resumed else {}
+    on_disk = found.points if resumed else prior
     todo = [i for i in range(sweep.grid.size) if i not in on_disk]
     stability = sweep.output.analysis == "stability"  # no kernel runs: nothing to warm up
+    writer = store.results_writer(out, sweep)  # NetCDF at the end, or a zarr store as it goes
     with scheduler_client(compute, warm=bool(todo) and not stability) as client:
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed
                    else Journal.create(jpath, header))
+        journal.adopt(prior.values())
         try:
             clear_temporaries(out)  # a killed writer's temporary files (we hold the lock)
             before = len(journal.points)
@@ -139,10 +148,12 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                 n_chunk = segment_size(sweep, todo)  # consecutive points of one line
             skipped = (f"; {journal.skipped} damaged journal records skipped (their points "
                        "are computed again)" if journal.skipped else "")
-            journal.event(f"{'resume' if resumed else 'run'}: {command or 'execute'} "
+            kind = "resume" if resumed else "extend" if extend else "run"
+            journal.event(f"{kind}: {command or 'execute'} "
                           f"({compute.scheduler}, {compute.workers} workers, chunk_size "
                           f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "
                           f"{len(todo)} to compute{skipped}; git {git_commit()[:12]}")
+            writer.begin(journal.points, provenance(journal.header, journal.history())[0])
             t_setup = time.perf_counter()
             t_warm = warm_up() if todo and not stability else 0.0
             progress = Progress(sweep.name, sweep.grid.size, before, sum(
@@ -150,6 +161,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
 
             def on_result(records):
                 journal.add(records)
+                writer.add(records)  # after the journal: the store never runs ahead of it
                 progress.update(records)
 
             trace_rows = tuple(TRACE_NAMES.index(n) for n in sweep.output.traces)
@@ -168,6 +180,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
             if chunks:
                 _fan_out(chunks, args, compute, on_result, progress.begin, client, task, after)
         except BaseException:
+            writer.close()
             journal.close()
             raise
     try:
@@ -182,9 +195,12 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                     for i, r in sorted(journal.points.items()) if r.status != PointStatus.ok]
         journal.event(f"finished: {journal.computed} points computed in "
                       f"{t_done - t_fan:.1f} s, {len(failures)} of {sweep.grid.size} not ok")
-        ds = store.build_dataset(sweep, journal.points, journal.history())
-        store.write_results(ds, out)
+        history, attrs = provenance(journal.header, journal.history())
+        ds = store.build_dataset(sweep, journal.points, history)
+        ds.attrs.update(attrs)
+        writer.finish(ds)
     finally:
+        writer.close()
         journal.close()
     jpath.unlink()  # only now: the complete results file is in place
     t_end = time.perf_counter()
@@ -199,6 +215,11 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         "cluster_stop": t_done - progress.latest if chunks else 0.0,
         "write": t_end - t_done, "total": t_end - t0, "kernel_in_workers": kernel,
         "chunk_size": n_chunk}, skipped=journal.skipped)
+
+
+def default_output(sweep: Sweep) -> Path:
+    """The results path when none is given: ``[output] path``, else results/<name>.nc."""
+    return Path(sweep.output.path) if sweep.output.path else Path("results") / f"{sweep.name}.nc"
 
 
 def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, **options):

@@ -278,6 +278,13 @@ class Journal:
             self.points[r.index] = r
             self.computed += 1
 
+    def adopt(self, records) -> None:
+        """Append points that were computed by an earlier run (an extended result, see
+        ``sweep.extend``): on disk like the others, not counted in :attr:`computed`."""
+        computed = self.computed
+        self.add(records)
+        self.computed = computed
+
     def event(self, text: str) -> None:
         """Append a history line (run, resume, finish)."""
         ev = {"time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "text": text}

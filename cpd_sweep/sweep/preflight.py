@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 
 from cpd_sweep.config import merged_params
+from cpd_sweep.io import results_format
 from cpd_sweep.model.outputs import N_TRACES
 from cpd_sweep.model.plan import plan_point, state_size
 from cpd_sweep.model.solver import check_output, check_solver
@@ -73,16 +74,22 @@ def check_memory(need: float, subject: str, what: str, way_out: str) -> None:
 
 
 def check_output_path(path: str | Path) -> None:
-    """Raise :class:`PathError` unless a results file can be written at ``path``: not a
-    directory, and the folder (or, if it does not exist yet, the nearest existing parent, where
+    """Raise :class:`PathError` unless a results file can be written at ``path``: a known
+    suffix (``io.RESULT_SUFFIXES``; else ValueError naming ``-o``), not a directory (but for
+    a zarr store), and the folder (or, if it does not exist yet, the nearest existing parent, where
     it will be created) takes a new file, tried with a temporary file that is removed again."""
     path = Path(path)
-    if path.is_dir():
+    zarr = path.suffix.lower() == ".zarr"
+    if zarr and path.is_dir():  # a zarr store is a folder: replaced (or resumed) as a whole
+        folder = path.absolute().parent
+    elif path.is_dir():
         raise PathError(f"{path}: is a directory; the results go to a file: give a file name "
                         f"such as {path / 'results.nc'}")
-    if path.exists() and not path.is_file():
+    elif path.exists() and not path.is_file():
         raise PathError(f"{path}: exists and is not a regular file; give a file name")
-    folder = path.absolute().parent
+    else:
+        folder = path.absolute().parent
+    results_format(path)  # an unknown suffix: ValueError naming -o and the allowed ones
     while not folder.exists():
         folder = folder.parent
     if not folder.is_dir():

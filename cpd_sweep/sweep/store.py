@@ -8,12 +8,13 @@ previous file, or the complete new one. The journal is removed only after that.
 """
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from cpd_sweep.io import write_netcdf
+from cpd_sweep.io import results_format, write_netcdf
 from cpd_sweep.model.dataset import provenance_attrs
 from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
 from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
@@ -30,7 +31,7 @@ from cpd_sweep.sweep.journal import (
     read_journal,
 )
 
-__all__ = ["build_dataset", "header_for", "read_partial", "write_results",
+__all__ = ["build_dataset", "header_for", "read_partial", "results_writer", "write_results",
            # the journal's names, so that one import serves the results-file API
            "Journal", "PointRecord", "PointStatus", "STATUS_ATTRS", "journal_path",
            "read_journal"]
@@ -205,6 +206,36 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
 def write_results(ds: xr.Dataset, out: str | Path) -> Path:
     """Write the final file atomically (``io.write_netcdf``), traces as float32."""
     return write_netcdf(ds, out, float32=True)
+
+
+class FileWriter:
+    """The results writer of a NetCDF file: nothing while the sweep runs (the journal holds
+    the points), the whole file atomically at the end (see :func:`results_writer`)."""
+
+    def __init__(self, out: Path):
+        self.out = out
+
+    def begin(self, points: dict, history: str) -> None:
+        """Called once the journal exists, with the points it holds."""
+
+    def add(self, records) -> None:
+        """Called with each task's finished points, after the journal has them."""
+
+    def finish(self, ds: xr.Dataset) -> Path:
+        return write_results(ds, self.out)
+
+    def close(self) -> None:
+        """Called when the run stops before :meth:`finish`."""
+
+
+def results_writer(out: str | Path, sweep):
+    """The writer the engine feeds for the output ``out``: :class:`FileWriter` for NetCDF,
+    ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store."""
+    out = Path(out)
+    if results_format(out) == "zarr":
+        from cpd_sweep.sweep.zarrstore import LiveStore
+        return LiveStore(out, partial(build_dataset, sweep), sweep.grid.dims, sweep.grid.shape)
+    return FileWriter(out)
 
 
 def read_partial(out: str | Path, sweep) -> xr.Dataset:

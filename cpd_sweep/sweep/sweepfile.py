@@ -25,6 +25,7 @@ from cpd_sweep.config import (
     parse_toml,
     read_text,
 )
+from cpd_sweep.io import results_format
 from cpd_sweep.model.grading import SeverityTable, load_table
 from cpd_sweep.model.linear import STEADY_KEYS, check_steady
 from cpd_sweep.model.metrics import SUMMARY_NAMES
@@ -41,7 +42,7 @@ from cpd_sweep.sweep.grid import Grid, validate_points, validate_steady
 TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial",
           "continuation")
 HEAD_KEYS = ("name", "description", "preset")
-OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis")
+OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis", "path")
 ANALYSES = ("simulation", "stability")
 # tables that mean nothing to the linear analysis: refused with output.analysis = "stability"
 NOT_FOR_STABILITY = ("solver", "continuation", "initial", "severity")
@@ -67,7 +68,9 @@ class SweepOutput:
     the reference point of ``rop_gain`` (axis name -> coordinate value) or None, and whether
     the points' final states are saved (``sweep.states``); ``analysis``: "simulation" (each
     point runs ``run_point``) or "stability" (each point's leading characteristic root,
-    ``model.root_dataset.leading_root``; ``summary`` is then :data:`ROOT_NAMES`)."""
+    ``model.root_dataset.leading_root``; ``summary`` is then :data:`ROOT_NAMES`); ``path``:
+    the results path when the command line gives none (``.nc`` or ``.zarr``; "" for
+    results/<name>.nc)."""
 
     summary: tuple = SUMMARY_NAMES
     traces: tuple = ()
@@ -75,6 +78,7 @@ class SweepOutput:
     reference: dict | None = None
     save_state: bool = False
     analysis: str = "simulation"
+    path: str = ""
 
     @property
     def kernel_output(self) -> Output:
@@ -115,17 +119,23 @@ def check_scheduler(value, key: str = "compute.scheduler") -> None:
 
 def _parse_output(table, grid: Grid) -> SweepOutput:
     check_keys(table, OUTPUT_KEYS, "output.")
+    path = table.get("path", "")
+    if not isinstance(path, str):
+        raise ValueError(f"output.path = {path!r}: must be a path string, e.g. "
+                         "\"results/x.zarr\"")
+    if path:
+        results_format(path, "output.path")
     analysis = table.get("analysis", "simulation")
     if analysis not in ANALYSES:
         raise ValueError(f"output.analysis = {analysis!r}: must be one of "
                          f"{', '.join(map(repr, ANALYSES))}")
     if analysis == "stability":
         for key in table:
-            if key != "analysis":
+            if key not in ("analysis", "path"):
                 raise ValueError(f"output.{key}: means nothing with output.analysis = "
                                  "\"stability\" (every point writes growth_rate, frequency "
                                  "and unstable_roots of its leading root); remove it")
-        return SweepOutput(summary=ROOT_NAMES, analysis="stability")
+        return SweepOutput(summary=ROOT_NAMES, analysis="stability", path=path)
     out = {}
     for key, allowed in (("summary", SUMMARY_NAMES), ("traces", TRACEABLE)):
         names = table.get(key, list(SweepOutput.summary) if key == "summary" else [])
@@ -160,7 +170,7 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
     save = table.get("save_state", False)
     if not isinstance(save, bool):
         raise ValueError(f"output.save_state = {save!r}: must be true or false")
-    return SweepOutput(out["summary"], out["traces"], stride, ref, save)
+    return SweepOutput(out["summary"], out["traces"], stride, ref, save, path=path)
 
 
 def is_chunk_size(value) -> bool:

@@ -1,0 +1,156 @@
+"""A zarr results store that grows while the sweep runs (``-o results/x.zarr``).
+
+At the start the store is allocated whole (:func:`cpd_sweep.io.write_zarr`: a temporary
+folder renamed into place) with the grid's coordinates, every variable, and ``status =
+pending`` where the journal holds no point yet. As tasks return, their points are written
+into the store's region (``Dataset.to_zarr(region=...)``) by one background thread, so the
+driver never waits on the disk and a plain ``xr.open_zarr`` shows the finished points while
+the sweep runs. Points that arrive while a write is under way are written together by the
+next one. At the end the whole final Dataset is written over the store (``rop_gain``, which
+needs its reference point, and the counts and history in the attributes).
+
+Crash safety: zarr's local store writes each chunk to a temporary file and renames it over
+the old one, so a chunk on disk is always whole; the status is written after every other
+variable of a region, so a point that reads ``ok`` has all its values on disk. The journal
+(:mod:`cpd_sweep.sweep.journal`) stays the source of truth: it receives a point before the
+store does, ``--resume`` continues from it and allocates the store again from its points.
+"""
+from __future__ import annotations
+
+import threading
+import time
+import warnings
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from cpd_sweep.io import write_zarr
+
+
+@contextmanager
+def _quiet():
+    """Hide zarr's warning that v3 has no consolidated metadata in its spec."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Consolidated metadata")
+        yield
+
+
+def write_region(ds: xr.Dataset, out: Path, region: dict) -> None:
+    """Write the data variables of ``ds`` (a Dataset of the whole grid) over ``region``
+    (grid dimension -> slice) of the store ``out``, the status last."""
+    sub = ds.drop_vars(list(ds.coords)).isel(region)
+    with _quiet():
+        rest = sub.drop_vars("status")
+        if rest.data_vars:
+            rest.to_zarr(out, region=region, mode="r+", consolidated=False)
+        sub[["status"]].to_zarr(out, region=region, mode="r+", consolidated=False)
+
+
+def _plain(value):
+    """An attribute value as zarr's JSON metadata takes it."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def set_attrs(out: Path, attrs: dict) -> None:
+    """Replace the store's global attributes and consolidate its metadata again."""
+    import zarr
+    with _quiet():
+        group = zarr.open_group(out, mode="r+")
+        group.attrs.put({k: _plain(v) for k, v in attrs.items()})
+        zarr.consolidate_metadata(out)
+
+
+def _shapes(ds: xr.Dataset) -> dict:
+    return {name: (v.dims, v.shape) for name, v in ds.data_vars.items()}
+
+
+class LiveStore:
+    """The zarr store of one run: :meth:`begin`, :meth:`add` (from the driver, as tasks
+    return), then :meth:`finish` with the final Dataset, or :meth:`close` on failure.
+
+    ``build(points, history)`` makes the Dataset of the whole grid from the finished points
+    (``store.build_dataset`` bound to the sweep); only variables whose shape is that of the
+    allocation are written while running (the saved states' sizes grow with the points)."""
+
+    def __init__(self, out: str | Path, build, dims: tuple, shape: tuple):
+        self.out, self.build, self.dims, self.shape = Path(out), build, dims, shape
+        self.points, self.queue, self.error = {}, [], None
+        self.writes = []  # (points written, seconds) per live write, for the benchmarks
+        self._cond = threading.Condition()
+        self._stop = False
+        self._thread = None
+        self._allocated = {}
+
+    def begin(self, points: dict, history: str) -> None:
+        """Allocate the store from the points already on disk (the journal's) and start the
+        writer thread."""
+        self.points = dict(points)
+        ds = self.build(self.points, history)
+        write_zarr(ds, self.out)
+        self._allocated = _shapes(ds)
+        self._thread = threading.Thread(target=self._run, name="zarr-writer", daemon=True)
+        self._thread.start()
+
+    def add(self, records) -> None:
+        """Queue finished points for the writer thread (returns at once); re-raises a write
+        error of the thread (e.g. disk full)."""
+        with self._cond:
+            if self.error is not None:
+                raise self.error
+            self.queue.extend(records)
+            self._cond.notify()
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while not self.queue and not self._stop:
+                    self._cond.wait()
+                if self._stop:
+                    return
+                batch, self.queue = self.queue, []
+            t0 = time.perf_counter()
+            try:
+                self._write(batch)
+            except BaseException as exc:  # noqa: BLE001 (reported by the next add / finish)
+                with self._cond:
+                    self.error = exc
+                return
+            self.writes.append((len(batch), time.perf_counter() - t0))
+
+    def _write(self, batch) -> None:
+        for r in batch:
+            self.points[r.index] = r
+        ds = self.build(self.points, "")
+        keep = [n for n, s in _shapes(ds).items() if self._allocated.get(n) == s]
+        idx = np.unravel_index(np.array([r.index for r in batch]), self.shape)
+        region = {d: slice(int(i.min()), int(i.max()) + 1) for d, i in zip(self.dims, idx)}
+        write_region(ds[keep], self.out, region)
+
+    def _join(self) -> None:
+        with self._cond:
+            self._stop = True
+            self._cond.notify()
+        if self._thread is not None:
+            self._thread.join()
+
+    def finish(self, ds: xr.Dataset) -> Path:
+        """Write the final Dataset over the store: in place when its variables have the
+        allocated shapes, else (saved states) as a new store swapped in whole."""
+        self._join()
+        if self.error is not None:
+            raise self.error
+        if _shapes(ds) != self._allocated:
+            return write_zarr(ds, self.out)
+        write_region(ds, self.out, {d: slice(None) for d in self.dims})
+        set_attrs(self.out, ds.attrs)
+        return self.out
+
+    def close(self) -> None:
+        """Stop the writer thread (after the write under way); the journal keeps the rest."""
+        self._join()
