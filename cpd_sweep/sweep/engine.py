@@ -214,7 +214,9 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         "compute": progress.latest - progress.first if chunks else 0.0,
         "cluster_stop": t_done - progress.latest if chunks else 0.0,
         "write": t_end - t_done, "total": t_end - t0, "kernel_in_workers": kernel,
-        "chunk_size": n_chunk}, skipped=journal.skipped)
+        "chunk_size": n_chunk,
+        # zarr: (points, seconds) of each write while running (benchmarks/bench_store.py)
+        "live_writes": list(getattr(writer, "writes", ()))}, skipped=journal.skipped)
 
 
 def default_output(sweep: Sweep) -> Path:

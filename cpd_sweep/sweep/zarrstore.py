@@ -3,7 +3,7 @@
 At the start the store is allocated whole (:func:`cpd_sweep.io.write_zarr`: a temporary
 folder renamed into place) with the grid's coordinates, every variable, and ``status =
 pending`` where the journal holds no point yet. As tasks return, their points are written
-into the store's region (``Dataset.to_zarr(region=...)``) by one background thread, so the
+into the store's region (:func:`write_region`) by one background thread, so the
 driver never waits on the disk and a plain ``xr.open_zarr`` shows the finished points while
 the sweep runs. Points that arrive while a write is under way are written together by the
 next one. At the end the whole final Dataset is written over the store (``rop_gain``, which
@@ -37,15 +37,51 @@ def _quiet():
         yield
 
 
-def write_region(ds: xr.Dataset, out: Path, region: dict) -> None:
+class Arrays:
+    """The arrays of the store ``out``, opened once, written through zarr's asynchronous API
+    (all variables of a region at once: about 6x faster than ``Dataset.to_zarr(region=...)``,
+    which opens every array again per call; the bytes are the same, the data variables
+    being written as they are, without CF encoding). Use from one thread at a time."""
+
+    def __init__(self, out: Path):
+        self.out, self.loop, self.arrays = out, None, {}
+
+    def run(self, coro):
+        import asyncio
+        if self.loop is None:
+            self.loop = asyncio.new_event_loop()
+        return self.loop.run_until_complete(coro)
+
+    async def _open(self, names):
+        from zarr.api import asynchronous as za
+        group = await za.open_group(self.out, mode="r+")
+        for n in names:
+            if n not in self.arrays:
+                self.arrays[n] = await group.getitem(n)
+
+    def close(self) -> None:
+        if self.loop is not None:
+            self.loop.close()
+            self.loop = None
+
+
+def put(arrays: Arrays, ds: xr.Dataset, names: list, region: tuple) -> None:
+    """Write the variables ``names`` of ``ds`` over the index ``region`` of their arrays."""
+    import asyncio
+
+    async def go():
+        await arrays._open(names)
+        await asyncio.gather(*(arrays.arrays[n].setitem(region, ds[n].values[region])
+                               for n in names))
+    arrays.run(go())
+
+
+def write_region(arrays: Arrays, ds: xr.Dataset, region: dict) -> None:
     """Write the data variables of ``ds`` (a Dataset of the whole grid) over ``region``
-    (grid dimension -> slice) of the store ``out``, the status last."""
-    sub = ds.drop_vars(list(ds.coords)).isel(region)
-    with _quiet():
-        rest = sub.drop_vars("status")
-        if rest.data_vars:
-            rest.to_zarr(out, region=region, mode="r+", consolidated=False)
-        sub[["status"]].to_zarr(out, region=region, mode="r+", consolidated=False)
+    (grid dimension -> slice) of the store, the status last."""
+    index = tuple(region.get(d, slice(None)) for d in ds["status"].dims)
+    put(arrays, ds, [n for n in ds.data_vars if n != "status"], index)
+    put(arrays, ds, ["status"], index)
 
 
 def _plain(value):
@@ -82,6 +118,7 @@ class LiveStore:
         self.out, self.build, self.dims, self.shape = Path(out), build, dims, shape
         self.points, self.queue, self.error = {}, [], None
         self.writes = []  # (points written, seconds) per live write, for the benchmarks
+        self._arrays = Arrays(self.out)
         self._cond = threading.Condition()
         self._stop = False
         self._thread = None
@@ -130,7 +167,7 @@ class LiveStore:
         keep = [n for n, s in _shapes(ds).items() if self._allocated.get(n) == s]
         idx = np.unravel_index(np.array([r.index for r in batch]), self.shape)
         region = {d: slice(int(i.min()), int(i.max()) + 1) for d, i in zip(self.dims, idx)}
-        write_region(ds[keep], self.out, region)
+        write_region(self._arrays, ds[keep], region)
 
     def _join(self) -> None:
         with self._cond:
@@ -145,12 +182,16 @@ class LiveStore:
         self._join()
         if self.error is not None:
             raise self.error
-        if _shapes(ds) != self._allocated:
-            return write_zarr(ds, self.out)
-        write_region(ds, self.out, {d: slice(None) for d in self.dims})
-        set_attrs(self.out, ds.attrs)
+        try:
+            if _shapes(ds) != self._allocated:
+                return write_zarr(ds, self.out)
+            write_region(self._arrays, ds, {})
+            set_attrs(self.out, ds.attrs)
+        finally:
+            self._arrays.close()
         return self.out
 
     def close(self) -> None:
         """Stop the writer thread (after the write under way); the journal keeps the rest."""
         self._join()
+        self._arrays.close()

@@ -135,19 +135,18 @@ def test_a_killed_zarr_sweep_shows_exactly_its_computed_points_and_resumes(tmp_p
 
 KILL_IN_A_WRITE = """
 import os, signal, sys
-import xarray as xr
+from cpd_sweep.sweep import zarrstore
 from cpd_sweep.sweep.engine import execute
 
-real, calls = xr.Dataset.to_zarr, []
+real, calls = zarrstore.put, []
 
-def dies_half_way(self, store, **kw):
-    if kw.get("region") is not None:  # a region write (not the allocation): two calls each
-        calls.append(1)
-        if len(calls) == 2:  # between the first write's data and its status
-            os.kill(os.getpid(), signal.SIGKILL)
-    return real(self, store, **kw)
+def dies_half_way(arrays, ds, names, region):
+    calls.append(names)  # two calls per region write: the data, then the status
+    if len(calls) == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return real(arrays, ds, names, region)
 
-xr.Dataset.to_zarr = dies_half_way
+zarrstore.put = dies_half_way
 execute(sys.argv[1], sys.argv[2], scheduler="synchronous", chunk_size=1, quiet=True)
 """
 
