@@ -21,7 +21,7 @@ from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.sweep import store
 from cpd_sweep.sweep.journal import Journal, PointStatus, check_resumable, journal_path
 from cpd_sweep.sweep.continuation import line_segments, run_segment, segment_size
-from cpd_sweep.sweep.extend import prior_points, provenance
+from cpd_sweep.sweep.extend import prior_points, provenance, stored_points
 from cpd_sweep.sweep.preflight import check_sweep
 from cpd_sweep.sweep.schedule import (
     Progress,
@@ -121,14 +121,19 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         header = {**header, **more}
     elif resume and not jpath.exists():
         ds = completed_results(out, sweep)
-        if ds is None:
+        stored = stored_points(out, sweep) if ds is None else None
+        if stored is not None:  # a zarr store without its journal: resume from its status
+            prior, more = stored
+            header = {**header, **more}
+        elif ds is None:
             raise ValueError(f"--resume: no interrupted run of this sweep writes {out} (no "
                              f"journal {jpath}); run it without --resume")
-        failures = [(sweep.grid.describe(i), PointStatus(s).name, m) for i, (s, m) in
-                    enumerate(zip(ds["status"].values.ravel(), ds["message"].values.ravel()))
-                    if s != PointStatus.ok]
-        return SweepRun(ds, out, sweep.grid.size, sweep.grid.size, 0, failures,
-                        {"total": time.perf_counter() - t0}, nothing_to_resume=True)
+        else:
+            failures = [(sweep.grid.describe(i), PointStatus(s).name, m) for i, (s, m) in
+                        enumerate(zip(ds["status"].values.ravel(),
+                                      ds["message"].values.ravel())) if s != PointStatus.ok]
+            return SweepRun(ds, out, sweep.grid.size, sweep.grid.size, 0, failures,
+                            {"total": time.perf_counter() - t0}, nothing_to_resume=True)
     resumed = found is not None
     on_disk = found.points if resumed else prior
     todo = [i for i in range(sweep.grid.size) if i not in on_disk]
@@ -148,7 +153,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                 n_chunk = segment_size(sweep, todo)  # consecutive points of one line
             skipped = (f"; {journal.skipped} damaged journal records skipped (their points "
                        "are computed again)" if journal.skipped else "")
-            kind = "resume" if resumed else "extend" if extend else "run"
+            kind = ("resume" if resumed or resume else "extend" if extend else "run")
             journal.event(f"{kind}: {command or 'execute'} "
                           f"({compute.scheduler}, {compute.workers} workers, chunk_size "
                           f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "

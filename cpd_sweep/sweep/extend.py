@@ -10,6 +10,9 @@ those records into the new journal first (not counted as computed), so the rest 
 (including ``--resume`` after a kill, and the zarr store) is an ordinary run of the new file.
 The result's ``history`` starts with the old file's; ``extended_from`` lists every earlier
 run (``sweep_sha256``, ``sweep_toml``, ``n_points``) as JSON.
+
+The same reading serves ``--resume`` of a zarr store whose journal is gone
+(:func:`stored_points`): the points the store shows as done are taken, the rest computed.
 """
 from __future__ import annotations
 
@@ -18,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cpd_sweep.io import open_results
+from cpd_sweep.io import open_results, results_format
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.sweep.journal import PointRecord, PointStatus
 
@@ -112,11 +115,31 @@ def prior_points(out: str | Path, sweep) -> tuple[dict, dict]:
     return points, {"extended_from": earlier, "previous_history": ds.attrs.get("history", "")}
 
 
+def stored_points(out: str | Path, sweep) -> tuple[dict, dict] | None:
+    """``(grid index -> PointRecord, journal header additions)`` of the points a zarr store
+    of this very sweep file (same sha256) holds as not pending, for ``--resume`` when the
+    journal is gone; None if ``out`` is no such store (or the sweep needs the journal: saved
+    states, continuation lines, a summary list that leaves names out)."""
+    out = Path(out)
+    if (results_format(out) != "zarr" or not out.is_dir() or sweep.output.save_state
+            or sweep.continuation is not None or sweep.output.analysis != "simulation"
+            or set(sweep.output.summary) != set(SUMMARY_NAMES)):
+        return None
+    try:
+        ds = open_results(out)
+    except Exception:  # noqa: BLE001 (not a readable store: nothing to resume from)
+        return None
+    if ds.attrs.get("sweep_sha256") != sweep.sha256 or ds["status"].size != sweep.grid.size:
+        return None
+    points = _records(ds, np.arange(sweep.grid.size), sweep.output.traces)
+    return points, {"previous_history": ds.attrs.get("history", "")}
+
+
 def provenance(header: dict, history: str) -> tuple[str, dict]:
     """``(history, attributes)`` of the results of a run whose journal has ``header``: the
     earlier runs' history before this run's, and ``extended_from`` (JSON) if it extends."""
+    before = header.get("previous_history", "")
+    history = (before + "\n" if before else "") + history
     if "extended_from" not in header:
         return history, {}
-    before = header.get("previous_history", "")
-    return ((before + "\n" if before else "") + history,
-            {"extended_from": json.dumps(header["extended_from"])})
+    return history, {"extended_from": json.dumps(header["extended_from"])}

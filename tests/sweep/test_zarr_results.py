@@ -173,3 +173,24 @@ def test_a_kill_between_a_writes_data_and_its_status_leaves_no_false_ok(tmp_path
     assert run.n_computed == 0 and run.n_on_disk_before == 4
     xr.testing.assert_identical(data_only(xr.load_dataset(out, engine="zarr")), data_only(ref))
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_resume_from_the_status_of_a_store_whose_journal_is_gone(tmp_path):
+    """A zarr store with pending points and no journal (deleted, or the store copied
+    elsewhere): --resume takes the points the store shows as done and computes the rest."""
+    import zarr
+    f, out = tmp_path / "tiny.toml", tmp_path / "tiny.zarr"
+    f.write_text(TINY)
+    ref = execute(parse_sweep(TINY), tmp_path / "ref.zarr", quiet=True)
+    execute(f, out, quiet=True)
+    status = zarr.open_array(out / "status", mode="r+")
+    status[1, :] = 3  # two points pending again (their values are overwritten on resume)
+    assert not journal_path(out).exists()
+    run = execute(f, out, resume=True, quiet=True)
+    assert run.n_on_disk_before == 2 and run.n_computed == 2
+    done = xr.load_dataset(out, engine="zarr")
+    xr.testing.assert_identical(data_only(done), data_only(xr.load_dataset(ref.path,
+                                                                           engine="zarr")))
+    history = done.attrs["history"].splitlines()
+    assert "run:" in history[0] and "resume:" in history[2] and len(history) == 4
+    assert "2 of 4 points on disk, 2 to compute" in history[2]
