@@ -130,10 +130,11 @@ def read_state(start, point: dict | None = None) -> State:
     if isinstance(start, xr.Dataset):
         return _from_dataset(start, point, "the start Dataset")
     source = str(start)
-    if not Path(source).is_file():
+    store = Path(source).suffix.lower() == ".zarr" and Path(source).is_dir()  # a zarr store
+    if not (Path(source).is_file() or store):
         raise ValueError(f"{source}: no such file (the start state's file)")
     try:
-        with xr.open_dataset(source) as ds:
+        with xr.open_dataset(source, engine="zarr" if store else None) as ds:
             keep = [n for n in _STATE_NAMES + ("status",) if n in ds.variables]
             return _from_dataset(ds[keep].load(), point, source)
     except (OSError, ValueError) as exc:

@@ -262,7 +262,10 @@ def parse_sweep(text: str, path: str = "", max_points: int = MAX_POINTS) -> Swee
                          "summaries only for now (the results' time axis starts at 0)")
     if from_file is not None:  # its content is part of the sweep's identity (--resume)
         start = read_state(from_file, point)
-        digest.update(Path(from_file).read_bytes())
+        src = Path(from_file)  # a file, or a zarr store (a folder): every file in it
+        for part in sorted(src.rglob("*")) if src.is_dir() else [src]:
+            if part.is_file():
+                digest.update(part.read_bytes())
         first = merged_params(preset, grid.overrides(0), prefix="")
         if first.initial_state == "file":  # a continuation point runs t_end from its start
             check_start(first, solver if continuation is None

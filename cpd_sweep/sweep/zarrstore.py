@@ -102,6 +102,9 @@ def set_attrs(out: Path, attrs: dict) -> None:
         zarr.consolidate_metadata(out)
 
 
+LIVE_SKIP = ("rop_gain",)  # needs its reference point: NaN until the final write
+
+
 def _shapes(ds: xr.Dataset) -> dict:
     return {name: (v.dims, v.shape) for name, v in ds.data_vars.items()}
 
@@ -111,12 +114,16 @@ class LiveStore:
     return), then :meth:`finish` with the final Dataset, or :meth:`close` on failure.
 
     ``build(points, history)`` makes the Dataset of the whole grid from the finished points
-    (``store.build_dataset`` bound to the sweep); only variables whose shape is that of the
-    allocation are written while running (the saved states' sizes grow with the points)."""
+    (``store.build_dataset`` bound to the sweep). The writer keeps the allocated Dataset in
+    memory and copies each batch's points into it (built from the batch alone, so a write
+    costs O(grid) in numpy, not a Python loop over every finished point), then writes the
+    batch's bounding box. Not written while running: :data:`LIVE_SKIP` (it needs its
+    reference point) and variables whose shape is not the allocation's (the saved states'
+    sizes grow with the points); the final write brings them."""
 
     def __init__(self, out: str | Path, build, dims: tuple, shape: tuple):
         self.out, self.build, self.dims, self.shape = Path(out), build, dims, shape
-        self.points, self.queue, self.error = {}, [], None
+        self.full, self.queue, self.error = None, [], None
         self.writes = []  # (points written, seconds) per live write, for the benchmarks
         self._arrays = Arrays(self.out)
         self._cond = threading.Condition()
@@ -127,10 +134,9 @@ class LiveStore:
     def begin(self, points: dict, history: str) -> None:
         """Allocate the store from the points already on disk (the journal's) and start the
         writer thread."""
-        self.points = dict(points)
-        ds = self.build(self.points, history)
-        write_zarr(ds, self.out)
-        self._allocated = _shapes(ds)
+        self.full = self.build(dict(points), history)
+        write_zarr(self.full, self.out)
+        self._allocated = _shapes(self.full)
         self._thread = threading.Thread(target=self._run, name="zarr-writer", daemon=True)
         self._thread.start()
 
@@ -161,13 +167,17 @@ class LiveStore:
             self.writes.append((len(batch), time.perf_counter() - t0))
 
     def _write(self, batch) -> None:
-        for r in batch:
-            self.points[r.index] = r
-        ds = self.build(self.points, "")
-        keep = [n for n, s in _shapes(ds).items() if self._allocated.get(n) == s]
-        idx = np.unravel_index(np.array([r.index for r in batch]), self.shape)
+        part = self.build({r.index: r for r in batch}, "")
+        flat = np.array([r.index for r in batch])
+        size = int(np.prod(self.shape))
+        keep = [n for n, s in _shapes(part).items()
+                if self._allocated.get(n) == s and n not in LIVE_SKIP]
+        for n in keep:  # the batch's points into the full grid (a view: C-contiguous)
+            mine = self.full[n].values.reshape(size, -1)
+            mine[flat] = part[n].values.reshape(size, -1)[flat]
+        idx = np.unravel_index(flat, self.shape)
         region = {d: slice(int(i.min()), int(i.max()) + 1) for d, i in zip(self.dims, idx)}
-        write_region(self._arrays, ds[keep], region)
+        write_region(self._arrays, self.full[keep], region)
 
     def _join(self) -> None:
         with self._cond:

@@ -119,9 +119,8 @@ def test_a_killed_zarr_sweep_shows_exactly_its_computed_points_and_resumes(tmp_p
         theirs = ref[name].values.reshape(400, -1)
         okl = sorted(ok)
         assert np.array_equal(mine[okl], theirs[okl]), name  # the computed values, bit for bit
-        pending = sorted(set(range(400)) - ok)
-        if mine.dtype.kind == "f":
-            assert np.isnan(mine[pending]).all(), name
+        if mine.dtype.kind == "f":  # elsewhere NaN, or a value written before the kill cut
+            assert (np.isnan(mine) | (mine == theirs)).all(), name  # its status write off
     proc = subprocess.run(sweep_cli(f, "-o", out, "--resume", "--scheduler", "threads", "-q",
                                     cwd=tmp_path), cwd=tmp_path, capture_output=True,
                           text=True, timeout=300)
