@@ -143,7 +143,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed
                    else Journal.create(jpath, header))
-        journal.adopt(prior.values())
+        journal.add(prior.values(), computed=False)  # --extend, --resume of a store
         try:
             clear_temporaries(out)  # a killed writer's temporary files (we hold the lock)
             before = len(journal.points)

@@ -269,21 +269,15 @@ class Journal:
                 raise no_space(self.path) from exc
             raise
 
-    def add(self, records) -> None:
-        """Append finished points (in any order); a point already on disk is skipped."""
+    def add(self, records, computed: bool = True) -> None:
+        """Append finished points (in any order); a point already on disk is skipped.
+        ``computed=False``: points of an earlier run (``sweep.extend``), not counted."""
         for r in records:
             if r.index in self.points:
                 continue
             self._write(_frame(b"P", _encode_point(r)))
             self.points[r.index] = r
-            self.computed += 1
-
-    def adopt(self, records) -> None:
-        """Append points that were computed by an earlier run (an extended result, see
-        ``sweep.extend``): on disk like the others, not counted in :attr:`computed`."""
-        computed = self.computed
-        self.add(records)
-        self.computed = computed
+            self.computed += computed
 
     def event(self, text: str) -> None:
         """Append a history line (run, resume, finish)."""
