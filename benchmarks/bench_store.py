@@ -13,7 +13,9 @@ Reported: the zarr store's live writes (count, points per write, median and tota
 they run in a background thread, beside the compute), its allocation and final write (the
 ``setup`` and ``write`` phases), the NetCDF final write, the total wall time of each run, and
 the time from the call to the first point that a plain ``xr.open_zarr`` shows as ok (polled
-every 20 ms from another thread). Prints a markdown table and writes JSON to
+every 20 ms from another thread), with the two times before it: the first task's points
+reaching the driver (``first_result_s``: start-up plus one task) and their region write
+ending (``first_written_s``). Prints a markdown table and writes JSON to
 benchmarks/results/ (git-ignored).
 """
 from __future__ import annotations
@@ -87,9 +89,11 @@ def measure(name: str, text: str, scheduler: str, folder: Path) -> dict:
         zarr_setup_s=z.timings["setup"], zarr_final_write_s=z.timings["write"],
         zarr_total_s=z.timings["total"], chunk_size=z.timings["chunk_size"],
         live_writes=len(writes),
-        points_per_write=statistics.median([n for n, _ in writes]) if writes else 0,
-        live_write_median_s=statistics.median([s for _, s in writes]) if writes else 0.0,
-        live_write_total_s=sum(s for _, s in writes),
+        points_per_write=statistics.median([w[0] for w in writes]) if writes else 0,
+        live_write_median_s=statistics.median([w[1] for w in writes]) if writes else 0.0,
+        live_write_total_s=sum(w[1] for w in writes),
+        first_result_s=(z.timings["live_first_queued"] or t0) - t0,
+        first_written_s=writes[0][2] - t0 if writes else float("nan"),
         first_ok_visible_s=found[0] if found else float("nan"),
         zarr_bytes=sum(p.stat().st_size for p in out.rglob("*") if p.is_file()))
     return row

@@ -169,11 +169,13 @@ def main(argv: list[str] | None = None) -> int:
 
 def _case(args) -> int:
     from cpd_sweep.config import load_case  # import after parsing so --help is instant
+    from cpd_sweep.io import refuse_input_as_output
     from cpd_sweep.run import run_case
     from cpd_sweep.sweep.preflight import check_case
     out = args.output or Path("results") / f"{args.file.stem}.nc"
     try:
         case = load_case(args.file)
+        refuse_input_as_output(out, args.file)  # before the suffix check: the clearer error
         check_case(case, out)  # the output path, dt, memory: before anything runs
     except (OSError, ValueError) as exc:
         return _error(args, exc)

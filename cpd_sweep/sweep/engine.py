@@ -221,7 +221,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         "write": t_end - t_done, "total": t_end - t0, "kernel_in_workers": kernel,
         "chunk_size": n_chunk,
         # zarr: (points, seconds) of each write while running (benchmarks/bench_store.py)
-        "live_writes": list(getattr(writer, "writes", ()))}, skipped=journal.skipped)
+        "live_writes": list(getattr(writer, "writes", ())),
+        "live_first_queued": getattr(writer, "first_queued", None)}, skipped=journal.skipped)
 
 
 def default_output(sweep: Sweep) -> Path:

@@ -54,9 +54,10 @@ class Arrays:
 
     async def _open(self, names):
         from zarr.api import asynchronous as za
-        group = await za.open_group(self.out, mode="r+")
-        for n in names:
-            if n not in self.arrays:
+        missing = [n for n in names if n not in self.arrays]
+        if missing:
+            group = await za.open_group(self.out, mode="r+")
+            for n in missing:
                 self.arrays[n] = await group.getitem(n)
 
     def close(self) -> None:
@@ -124,7 +125,9 @@ class LiveStore:
     def __init__(self, out: str | Path, build, dims: tuple, shape: tuple):
         self.out, self.build, self.dims, self.shape = Path(out), build, dims, shape
         self.full, self.queue, self.error = None, [], None
-        self.writes = []  # (points written, seconds) per live write, for the benchmarks
+        # per live write (points, seconds, perf_counter at its end), and when the first
+        # points were queued: for benchmarks/bench_store.py
+        self.writes, self.first_queued = [], None
         self._arrays = Arrays(self.out)
         self._cond = threading.Condition()
         self._stop = False
@@ -147,6 +150,7 @@ class LiveStore:
             if self.error is not None:
                 raise self.error
             self.queue.extend(records)
+            self.first_queued = self.first_queued or time.perf_counter()
             self._cond.notify()
 
     def _run(self) -> None:
@@ -164,7 +168,8 @@ class LiveStore:
                 with self._cond:
                     self.error = exc
                 return
-            self.writes.append((len(batch), time.perf_counter() - t0))
+            t1 = time.perf_counter()
+            self.writes.append((len(batch), t1 - t0, t1))
 
     def _write(self, batch) -> None:
         part = self.build({r.index: r for r in batch}, "")

@@ -18,7 +18,6 @@ from cpd_sweep.sweep.engine import execute
 from cpd_sweep.sweep.journal import journal_path, read_journal
 from cpd_sweep.sweep.sweepfile import parse_sweep
 
-HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 def same_values(a, b, names=None):
@@ -40,8 +39,10 @@ def ok_count(out):
         return 0
 
 
-def test_a_zarr_store_not_an_hdf5_file_and_the_same_values_as_netcdf(tmp_path):
-    s = parse_sweep(TINY)
+@pytest.mark.parametrize("text", [TINY, edit(TINY, "[output]\n", "[output]\nsave_state = true\n")],
+                         ids=["tiny", "saved_states"])  # states: the store is swapped at the end
+def test_a_zarr_store_not_an_hdf5_file_and_the_same_values_as_netcdf(tmp_path, text):
+    s = parse_sweep(text)
     out = tmp_path / "tiny.zarr"
     run = execute(s, out, quiet=True)
     assert out.is_dir() and (out / "zarr.json").is_file()  # a zarr v3 store, not HDF5
