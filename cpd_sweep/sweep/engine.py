@@ -143,8 +143,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed
                    else Journal.create(jpath, header))
-        journal.add(prior.values(), computed=False)  # --extend, --resume of a store
         try:
+            journal.add(prior.values(), computed=False)  # --extend, --resume of a store
             clear_temporaries(out)  # a killed writer's temporary files (we hold the lock)
             before = len(journal.points)
             n_chunk = (compute.chunk_size if compute.chunk_size != "auto"
@@ -153,7 +153,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                 n_chunk = segment_size(sweep, todo)  # consecutive points of one line
             skipped = (f"; {journal.skipped} damaged journal records skipped (their points "
                        "are computed again)" if journal.skipped else "")
-            kind = ("resume" if resumed or resume else "extend" if extend else "run")
+            kind = "extend" if extend and not resumed else "resume" if resume else "run"
             journal.event(f"{kind}: {command or 'execute'} "
                           f"({compute.scheduler}, {compute.workers} workers, chunk_size "
                           f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "

@@ -87,3 +87,31 @@ def test_an_extension_that_changes_more_than_axis_values_is_refused(tmp_path, ca
         err = capsys.readouterr().err
         assert "--extend" in err and words in err, err
         assert out.read_bytes() == before
+
+
+@pytest.mark.parametrize("suffix", [".nc", ".zarr"])
+def test_an_interrupted_extension_resumes_with_its_provenance(tmp_path, monkeypatch, suffix):
+    """An extension that stops after one of its 2 new points (as if killed) keeps the old
+    result (NetCDF) and its journal; --resume computes the other point, and the file still
+    records both runs."""
+    out = tmp_path / f"tiny{suffix}"
+    engine.execute(parse_sweep(TINY, "tiny.toml"), out, quiet=True)
+    old_history = open_results(out).attrs["history"].splitlines()
+    real = engine._fan_out
+
+    def loses_chunks(chunks, *args, **kw):  # as if the scheduler dropped all but one task
+        real(chunks[:1], *args, **kw)
+    monkeypatch.setattr(engine, "_fan_out", loses_chunks)
+    with pytest.raises(engine.IncompleteSweep, match="1 of 6 points"):
+        engine.execute(parse_sweep(MORE_MODES, "tiny.toml"), out, extend=True, chunk_size=1,
+                       quiet=True)
+    if suffix == ".nc":
+        assert open_results(out).sizes["mode"] == 2  # the old file, untouched
+    monkeypatch.setattr(engine, "_fan_out", real)
+    run = engine.execute(parse_sweep(MORE_MODES, "tiny.toml"), out, resume=True, quiet=True)
+    assert run.n_on_disk_before == 5 and run.n_computed == 1
+    ext = open_results(out)
+    assert json.loads(ext.attrs["extended_from"])[0]["sweep_toml"] == TINY
+    history = ext.attrs["history"].splitlines()
+    assert history[:2] == old_history and "extend:" in history[2] and "resume:" in history[3]
+    assert "5 of 6 points on disk, 1 to compute" in history[3] and len(history) == 5
