@@ -12,6 +12,7 @@ import numpy as np
 import xarray as xr
 
 from cpd_sweep.model.grading import GRADE_VARS, grade, load_table
+from cpd_sweep.model.chatter import CHATTER_ATTRS, chatter_flag
 from cpd_sweep.model.metrics import SUMMARY_NAMES, SUMMARY_VARS
 from cpd_sweep.model.outputs import TRACE_VARS
 from cpd_sweep.model.regime import regime_variables
@@ -37,6 +38,13 @@ def package_versions() -> str:
     return " ".join(out)
 
 
+def _version() -> str:
+    try:
+        return metadata.version("cpd_sweep")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def git_commit() -> str:
     """The source tree's git commit, or "unknown" outside a checkout."""
     try:
@@ -44,6 +52,18 @@ def git_commit() -> str:
         out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
                              text=True, timeout=5)
         return out.stdout.strip() if out.returncode == 0 else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def git_dirty() -> str:
+    """"true" if the source tree has uncommitted changes to tracked files, "false" if not,
+    "unknown" outside a checkout."""
+    try:
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(["git", "-C", str(here), "status", "--porcelain",
+                              "--untracked-files=no"], capture_output=True, text=True, timeout=5)
+        return ("true" if out.stdout.strip() else "false") if out.returncode == 0 else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
@@ -65,7 +85,9 @@ def provenance_attrs() -> dict:
         "Conventions": "CF-1.10",
         "source": "cpd_sweep drill-string model (lumped chain, Detournay-Defourny law, RK4)",
         "package_versions": package_versions(),
+        "cpd_sweep_version": _version(),
         "git_commit": git_commit(),
+        "git_dirty": git_dirty(),  # "true": the numbers may come from uncommitted code
         "host": f"{platform.node()} {platform.machine()}",
         "host_cpu": host_cpu(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -98,6 +120,7 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
     for name, (value, attrs) in regime_variables(grades).items():
         data[name] = ((), np.int8(value), attrs)
     data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
+    data["numerical_chatter"] = ((), np.int8(chatter_flag(result)), CHATTER_ATTRS)
     coords = {"time": ("time", time, {"units": "s", "long_name": "time",
                                       "standard_name": "time"})}
     if result.final_state is not None:
@@ -120,5 +143,6 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
         "history_out_of_range": result.history_out_of_range,
         "severity_table": table.description,
         "initial_state_source": start_source or params.initial_state,
+        "warnings": "; ".join(result.warnings),
     })
     return ds

@@ -11,6 +11,7 @@ import numpy as np
 
 from cpd_sweep import kernels
 from cpd_sweep.model.chain import Chain, build_chain, buoyancy_factor
+from cpd_sweep.model.chatter import chatter_warning
 from cpd_sweep.model.initial import initial_state
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.options import has_drag
@@ -27,6 +28,7 @@ from cpd_sweep.numerics.accumulate import acc_length
 from cpd_sweep.numerics.history import M_OUT_OF_RANGE, history_init, ring_size
 from cpd_sweep.numerics.slow import slow_samples
 from cpd_sweep.physics.layout import (
+    AXIAL_CONTACT_CODES,
     CONTACT_CODES,
     LAW_CODES,
     MOTION_CODES,
@@ -47,6 +49,8 @@ from cpd_sweep.physics.layout import (
     WAVEFORM_CODES,
 )
 
+REVERSAL_RATE = SUMMARY_NAMES.index("bit_axial_reversal_rate")
+
 
 @dataclass
 class RunResult:
@@ -60,6 +64,7 @@ class RunResult:
     history_out_of_range: int
     n_nodes: int
     final_state: State | None = None  # what a later run can start from (``state``)
+    warnings: tuple = ()  # what a caller should know of an ok run (``model.chatter``)
 
 
 def chain_table(p, chain: Chain) -> np.ndarray:
@@ -125,7 +130,7 @@ def run_record(p, dt: float, solver: Solver, output: Output, t0: float = 0.0,
         passes=p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1,
         drag=int(has_drag(p)), contact=CONTACT_CODES[p.contact_switch],
         stick=STATIC_FRICTION_CODES[p.static_friction], stick_speed=p.static_friction_speed,
-        static_ratio=p.static_friction_ratio)
+        static_ratio=p.static_friction_ratio, axial_set=AXIAL_CONTACT_CODES[p.axial_contact])
     for key, val in values.items():
         rec[key] = val
     return rec
@@ -196,5 +201,7 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
     acc = np.zeros(acc_length(slow_samples(rec.omega_impact[0], rec.Fa[0], rec.Ft[0], dt)))
     status = kernels.integrate(rec[0], chain_table(p, chain), y, hist, meta, work, traces,
                                acc, summary)
+    chatter = chatter_warning(p, chain, dt, summary[REVERSAL_RATE])
     return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[M_OUT_OF_RANGE]), n,
-                     final_state(y, hist, meta, t0, step0 + n_steps, dt))
+                     final_state(y, hist, meta, t0, step0 + n_steps, dt),
+                     (chatter,) if chatter else ())

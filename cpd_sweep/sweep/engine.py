@@ -28,9 +28,11 @@ from cpd_sweep.sweep.schedule import (
     _fan_out,
     chunk_size_for,
     chunked,
+    cluster_threads,
     prime_limits,
     scheduler_client,
 )
+from cpd_sweep.sweep.summaries import add_summaries
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_chunk_size, load_sweep
 from cpd_sweep.sweep.tasks import root_chunk, run_chunk, single_threaded_blas, warm_up
 
@@ -139,7 +141,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
     todo = [i for i in range(sweep.grid.size) if i not in on_disk]
     stability = sweep.output.analysis == "stability"  # no kernel runs: nothing to warm up
     writer = store.results_writer(out, sweep)  # NetCDF at the end, or a zarr store as it goes
-    with scheduler_client(compute, warm=bool(todo) and not stability) as client:
+    with scheduler_client(compute, warm=bool(todo) and not stability, quiet=quiet) as client:
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed
                    else Journal.create(jpath, header))
@@ -147,15 +149,17 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
             journal.add(prior.values(), computed=False)  # --extend, --resume of a store
             clear_temporaries(out)  # a killed writer's temporary files (we hold the lock)
             before = len(journal.points)
+            # the cluster's real size (an address's workers, not --workers) sets the chunks
+            threads = compute.workers if client is None else cluster_threads(client)
             n_chunk = (compute.chunk_size if compute.chunk_size != "auto"
-                       else chunk_size_for(sweep, todo, compute.workers))
+                       else chunk_size_for(sweep, todo, threads))
             if sweep.continuation is not None and compute.chunk_size == "auto":
                 n_chunk = segment_size(sweep, todo)  # consecutive points of one line
             skipped = (f"; {journal.skipped} damaged journal records skipped (their points "
                        "are computed again)" if journal.skipped else "")
             kind = "extend" if extend and not resumed else "resume" if resume else "run"
             journal.event(f"{kind}: {command or 'execute'} "
-                          f"({compute.scheduler}, {compute.workers} workers, chunk_size "
+                          f"({compute.scheduler}, {threads} workers, chunk_size "
                           f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "
                           f"{len(todo)} to compute{skipped}; git {git_commit()[:12]}")
             writer.begin(journal.points, provenance(journal.header, journal.history())[0])
@@ -201,7 +205,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         journal.event(f"finished: {journal.computed} points computed in "
                       f"{t_done - t_fan:.1f} s, {len(failures)} of {sweep.grid.size} not ok")
         history, attrs = provenance(journal.header, journal.history())
-        ds = store.build_dataset(sweep, journal.points, history)
+        ds = add_summaries(store.build_dataset(sweep, journal.points, history), sweep)
         ds.attrs.update(attrs)
         writer.finish(ds)
     finally:
