@@ -77,11 +77,21 @@ def put(arrays: Arrays, ds: xr.Dataset, names: list, region: tuple) -> None:
     arrays.run(go())
 
 
+def over_grid(ds: xr.Dataset, dims: tuple) -> list:
+    """The data variables of ``ds`` whose leading dimensions are the grid's ``dims``."""
+    return [n for n, v in ds.data_vars.items() if v.dims[:len(dims)] == tuple(dims)]
+
+
 def write_region(arrays: Arrays, ds: xr.Dataset, region: dict) -> None:
     """Write the data variables of ``ds`` (a Dataset of the whole grid) over ``region``
-    (grid dimension -> slice) of the store, the status last."""
-    index = tuple(region.get(d, slice(None)) for d in ds["status"].dims)
-    put(arrays, ds, [n for n in ds.data_vars if n != "status"], index)
+    (grid dimension -> slice) of the store, the status last; variables not over the grid
+    (the sweep's fixed parameters) are written whole when ``region`` is empty (the end)."""
+    dims = ds["status"].dims
+    index = tuple(region.get(d, slice(None)) for d in dims)
+    grid = over_grid(ds, dims)
+    put(arrays, ds, [n for n in grid if n != "status"], index)
+    if not region:
+        put(arrays, ds, [n for n in ds.data_vars if n not in grid], ...)
     put(arrays, ds, ["status"], index)
 
 
@@ -175,8 +185,9 @@ class LiveStore:
         part = self.build({r.index: r for r in batch}, "")
         flat = np.array([r.index for r in batch])
         size = int(np.prod(self.shape))
-        keep = [n for n, s in _shapes(part).items()
-                if self._allocated.get(n) == s and n not in LIVE_SKIP]
+        shapes = _shapes(part)
+        keep = [n for n in over_grid(part, self.dims)
+                if self._allocated.get(n) == shapes[n] and n not in LIVE_SKIP]
         for n in keep:  # the batch's points into the full grid (a view: C-contiguous)
             mine = self.full[n].values.reshape(size, -1)
             mine[flat] = part[n].values.reshape(size, -1)[flat]
