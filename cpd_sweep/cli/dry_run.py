@@ -1,7 +1,6 @@
 """``run --dry-run`` / ``sweep --dry-run``: what a sweep would cost, without running it."""
 from __future__ import annotations
 
-from pathlib import Path
 
 
 def dry_run(sweep, args) -> int:
@@ -15,7 +14,8 @@ def dry_run(sweep, args) -> int:
     c = sweep.compute
     sched = args.scheduler or c.scheduler
     workers = 1 if sched == "synchronous" else args.workers or c.workers
-    target = args.output or Path("results") / f"{sweep.name}.nc"
+    from cpd_sweep.sweep.engine import default_output
+    target = args.output or default_output(sweep)
     compute = Compute(sched, workers, args.chunk_size or c.chunk_size)
     stability = out.analysis == "stability"
     costs = None if stability else point_costs(grid, sweep.preset, sweep.solver, exact=True)

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from cpd_sweep.cli.common import PROG, add_compute, command_line, count, error
 
-SWEEP_ONLY = ("dry_run", "resume", "fresh", "scheduler", "workers", "chunk_size", "max_points")
+SWEEP_ONLY = ("dry_run", "resume", "fresh", "extend", "scheduler", "workers", "chunk_size",
+              "max_points")
 
 
 _COMMANDS = (
@@ -30,7 +31,8 @@ def add_parsers(sub) -> None:
         p = sub.add_parser(name, help=short, description=description)
         p.add_argument("file", type=Path, help=file_help)
         p.add_argument("-o", "--output", type=Path, default=None,
-                       help=f"NetCDF path (default: results/<{default}>.nc)")
+                       help="results path, .nc (NetCDF) or .zarr (a zarr store, written as "
+                            f"points finish) (default: [output] path, else results/<{default}>.nc)")
         _sweep_options(p.add_argument_group("sweep options") if name == "run" else p)
         p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
@@ -42,6 +44,9 @@ def _sweep_options(g) -> None:
                    help="continue an interrupted sweep (refused if the file changed)")
     g.add_argument("--fresh", action="store_true",
                    help="discard the journal of an interrupted sweep and start over")
+    g.add_argument("--extend", action="store_true",
+                   help="the output holds the results of this sweep file with fewer "
+                        "axis values: compute only the new points, write one file")
     add_compute(g, None)
     g.add_argument("--chunk-size", default=None, help="points per task, or auto (default)")
     g.add_argument("--max-points", type=count, default=None, metavar="N",
@@ -128,11 +133,13 @@ class RunProgress:
 
 def case(args, given) -> int:
     from cpd_sweep.config import load_case  # import after parsing so --help is instant
+    from cpd_sweep.io import refuse_input_as_output
     from cpd_sweep.run import run_case
     from cpd_sweep.sweep.preflight import check_case
     out = args.output or Path("results") / f"{args.file.stem}.nc"
     try:
         case = load_case(args.file)
+        refuse_input_as_output(out, args.file)  # before the suffix check: the clearer error
         check_case(case, out)  # the output path, dt, memory: before anything runs
     except (OSError, ValueError) as exc:
         return error(args, exc)
@@ -186,7 +193,7 @@ def sweep(args, given, chunk_size) -> int:
             return dry_run(sweep, args)
         run = execute(sweep, args.output, scheduler=args.scheduler, workers=args.workers,
                       chunk_size=chunk_size, resume=args.resume, fresh=args.fresh,
-                      quiet=args.quiet, command=command_line(given))
+                      extend=args.extend, quiet=args.quiet, command=command_line(given))
     except IncompleteSweep as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -1,0 +1,223 @@
+"""A zarr results store that grows while the sweep runs (``-o results/x.zarr``).
+
+At the start the store is allocated whole (:func:`cpd_sweep.io.write_zarr`: a temporary
+folder renamed into place) with the grid's coordinates, every variable, and ``status =
+pending`` where the journal holds no point yet. As tasks return, their points are written
+into the store's region (:func:`write_region`) by one background thread, so the
+driver never waits on the disk and a plain ``xr.open_zarr`` shows the finished points while
+the sweep runs. Points that arrive while a write is under way are written together by the
+next one. At the end the whole final Dataset is written over the store (``rop_gain``, which
+needs its reference point, and the counts and history in the attributes).
+
+Crash safety: zarr's local store writes each chunk to a temporary file and renames it over
+the old one, so a chunk on disk is always whole; the status is written after every other
+variable of a region, so a point that reads ``ok`` has all its values on disk. The journal
+(:mod:`cpd_sweep.sweep.journal`) stays the source of truth: it receives a point before the
+store does, ``--resume`` continues from it and allocates the store again from its points.
+"""
+from __future__ import annotations
+
+import threading
+import time
+import warnings
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from cpd_sweep.io import write_zarr
+
+
+@contextmanager
+def _quiet():
+    """Hide zarr's warning that v3 has no consolidated metadata in its spec."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Consolidated metadata")
+        yield
+
+
+class Arrays:
+    """The arrays of the store ``out``, opened once, written through zarr's asynchronous API
+    (all variables of a region at once: about 6x faster than ``Dataset.to_zarr(region=...)``,
+    which opens every array again per call; the bytes are the same, the data variables
+    being written as they are, without CF encoding). Use from one thread at a time."""
+
+    def __init__(self, out: Path):
+        self.out, self.loop, self.arrays = out, None, {}
+
+    def run(self, coro):
+        import asyncio
+        if self.loop is None:
+            self.loop = asyncio.new_event_loop()
+        return self.loop.run_until_complete(coro)
+
+    async def _open(self, names):
+        from zarr.api import asynchronous as za
+        missing = [n for n in names if n not in self.arrays]
+        if missing:
+            group = await za.open_group(self.out, mode="r+")
+            for n in missing:
+                self.arrays[n] = await group.getitem(n)
+
+    def close(self) -> None:
+        if self.loop is not None:
+            self.loop.close()
+            self.loop = None
+
+
+def put(arrays: Arrays, ds: xr.Dataset, names: list, region: tuple) -> None:
+    """Write the variables ``names`` of ``ds`` over the index ``region`` of their arrays."""
+    import asyncio
+
+    async def go():
+        await arrays._open(names)
+        await asyncio.gather(*(arrays.arrays[n].setitem(region, ds[n].values[region])
+                               for n in names))
+    arrays.run(go())
+
+
+def over_grid(ds: xr.Dataset, dims: tuple) -> list:
+    """The data variables of ``ds`` whose leading dimensions are the grid's ``dims``."""
+    return [n for n, v in ds.data_vars.items() if v.dims[:len(dims)] == tuple(dims)]
+
+
+def write_region(arrays: Arrays, ds: xr.Dataset, region: dict) -> None:
+    """Write the data variables of ``ds`` (a Dataset of the whole grid) over ``region``
+    (grid dimension -> slice) of the store, the status last; variables not over the grid
+    (the sweep's fixed parameters) are written whole when ``region`` is empty (the end)."""
+    dims = ds["status"].dims
+    index = tuple(region.get(d, slice(None)) for d in dims)
+    grid = over_grid(ds, dims)
+    put(arrays, ds, [n for n in grid if n != "status"], index)
+    if not region:
+        put(arrays, ds, [n for n in ds.data_vars if n not in grid], ...)
+    put(arrays, ds, ["status"], index)
+
+
+def _plain(value):
+    """An attribute value as zarr's JSON metadata takes it."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def set_attrs(out: Path, attrs: dict) -> None:
+    """Replace the store's global attributes and consolidate its metadata again."""
+    import zarr
+    with _quiet():
+        group = zarr.open_group(out, mode="r+")
+        group.attrs.put({k: _plain(v) for k, v in attrs.items()})
+        zarr.consolidate_metadata(out)
+
+
+LIVE_SKIP = ("rop_gain",)  # needs its reference point: NaN until the final write
+
+
+def _shapes(ds: xr.Dataset) -> dict:
+    return {name: (v.dims, v.shape) for name, v in ds.data_vars.items()}
+
+
+class LiveStore:
+    """The zarr store of one run: :meth:`begin`, :meth:`add` (from the driver, as tasks
+    return), then :meth:`finish` with the final Dataset, or :meth:`close` on failure.
+
+    ``build(points, history)`` makes the Dataset of the whole grid from the finished points
+    (``store.build_dataset`` bound to the sweep). The writer keeps the allocated Dataset in
+    memory and copies each batch's points into it (built from the batch alone, so a write
+    costs O(grid) in numpy, not a Python loop over every finished point), then writes the
+    batch's bounding box. Not written while running: :data:`LIVE_SKIP` (it needs its
+    reference point) and variables whose shape is not the allocation's (the saved states'
+    sizes grow with the points); the final write brings them."""
+
+    def __init__(self, out: str | Path, build, dims: tuple, shape: tuple):
+        self.out, self.build, self.dims, self.shape = Path(out), build, dims, shape
+        self.full, self.queue, self.error = None, [], None
+        # per live write (points, seconds, perf_counter at its end), and when the first
+        # points were queued: for benchmarks/bench_store.py
+        self.writes, self.first_queued = [], None
+        self._arrays = Arrays(self.out)
+        self._cond = threading.Condition()
+        self._stop = False
+        self._thread = None
+        self._allocated = {}
+
+    def begin(self, points: dict, history: str) -> None:
+        """Allocate the store from the points already on disk (the journal's) and start the
+        writer thread."""
+        self.full = self.build(dict(points), history)
+        write_zarr(self.full, self.out)
+        self._allocated = _shapes(self.full)
+        self._thread = threading.Thread(target=self._run, name="zarr-writer", daemon=True)
+        self._thread.start()
+
+    def add(self, records) -> None:
+        """Queue finished points for the writer thread (returns at once); re-raises a write
+        error of the thread (e.g. disk full)."""
+        with self._cond:
+            if self.error is not None:
+                raise self.error
+            self.queue.extend(records)
+            self.first_queued = self.first_queued or time.perf_counter()
+            self._cond.notify()
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while not self.queue and not self._stop:
+                    self._cond.wait()
+                if self._stop:
+                    return
+                batch, self.queue = self.queue, []
+            t0 = time.perf_counter()
+            try:
+                self._write(batch)
+            except BaseException as exc:  # noqa: BLE001 (reported by the next add / finish)
+                with self._cond:
+                    self.error = exc
+                return
+            t1 = time.perf_counter()
+            self.writes.append((len(batch), t1 - t0, t1))
+
+    def _write(self, batch) -> None:
+        part = self.build({r.index: r for r in batch}, "")
+        flat = np.array([r.index for r in batch])
+        size = int(np.prod(self.shape))
+        shapes = _shapes(part)
+        keep = [n for n in over_grid(part, self.dims)
+                if self._allocated.get(n) == shapes[n] and n not in LIVE_SKIP]
+        for n in keep:  # the batch's points into the full grid (a view: C-contiguous)
+            mine = self.full[n].values.reshape(size, -1)
+            mine[flat] = part[n].values.reshape(size, -1)[flat]
+        idx = np.unravel_index(flat, self.shape)
+        region = {d: slice(int(i.min()), int(i.max()) + 1) for d, i in zip(self.dims, idx)}
+        write_region(self._arrays, self.full[keep], region)
+
+    def _join(self) -> None:
+        with self._cond:
+            self._stop = True
+            self._cond.notify()
+        if self._thread is not None:
+            self._thread.join()
+
+    def finish(self, ds: xr.Dataset) -> Path:
+        """Write the final Dataset over the store: in place when its variables have the
+        allocated shapes, else (saved states) as a new store swapped in whole."""
+        self._join()
+        if self.error is not None:
+            raise self.error
+        try:
+            if _shapes(ds) != self._allocated:
+                return write_zarr(ds, self.out)
+            write_region(self._arrays, ds, {})
+            set_attrs(self.out, ds.attrs)
+        finally:
+            self._arrays.close()
+        return self.out
+
+    def close(self) -> None:
+        """Stop the writer thread (after the write under way); the journal keeps the rest."""
+        self._join()
+        self._arrays.close()
