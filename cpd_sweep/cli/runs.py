@@ -6,7 +6,7 @@ import time
 import tomllib
 from pathlib import Path
 
-from cpd_sweep.cli.common import PROG, add_compute, command_line, count, error
+from cpd_sweep.cli.common import add_compute, command_line, count, error
 
 SWEEP_ONLY = ("dry_run", "resume", "fresh", "extend", "scheduler", "workers", "chunk_size",
               "max_points")

@@ -1,5 +1,5 @@
 """Classical fourth-order Runge-Kutta stage combiners over flat arrays (njit, in place)."""
-from cpd_sweep.numerics.jit import njit, njit_inline
+from cpd_sweep.numerics.jit import njit_inline
 
 
 @njit_inline

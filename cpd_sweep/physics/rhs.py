@@ -37,7 +37,7 @@ call that does all of it itself, bit for bit the same.
 import math
 
 from cpd_sweep.numerics.history import history_deepest_cell, history_time
-from cpd_sweep.numerics.jit import njit, njit_inline
+from cpd_sweep.numerics.jit import njit_inline
 from cpd_sweep.physics.bit_rock import (bit_rock_loads, contact_factor, karnopp_direction,
                                         set_valued_contact)
 from cpd_sweep.physics.impact import impact_loads
