@@ -15,14 +15,13 @@ against the feed ``V0``.
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import threading
 
 import numpy as np
 
 from cpd_sweep.model.metrics import SUMMARY_NAMES
-from cpd_sweep.model.stability import _tridiagonal
+from cpd_sweep.model.stability import _tridiagonal, remembered
 
 CHATTER_PREFIX = "numerical chatter"
 CHATTER_ATTRS = {
@@ -55,16 +54,7 @@ def highest_axial_frequency(p, chain) -> float:
     k_cut = (p.intrinsic_specific_energy * p.bit_radius * p.cutter_inclination
              * p.blade_count) if p.bit_rock_law == "detournay" else 0.0
     args = (chain.mass, chain.axial_stiffness, p.top_axial_stiffness, k_cut)
-    key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in args)).digest()
-    with _CACHE_LOCK:
-        f = _CACHE.get(key)
-    if f is None:
-        f = _highest(*args)
-        with _CACHE_LOCK:
-            if len(_CACHE) >= _CACHE_SIZE:
-                _CACHE.clear()
-            _CACHE[key] = f
-    return f
+    return remembered(_CACHE, _CACHE_LOCK, _CACHE_SIZE, args, _highest)
 
 
 def reversal_limit(p, chain) -> float:

@@ -108,19 +108,26 @@ _CACHE_SIZE = 256
 _CACHE_LOCK = threading.Lock()  # the threads scheduler runs points of one process at once
 
 
+def remembered(cache: dict, lock, size: int, args: tuple, compute):
+    """``compute(*args)`` remembered in ``cache`` under the bytes of the array arguments
+    (cleared when it holds ``size`` entries); solved outside ``lock``: two threads may both
+    solve it, same result."""
+    key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in args)).digest()
+    with lock:
+        value = cache.get(key)
+    if value is None:
+        value = compute(*args)
+        with lock:
+            if len(cache) >= size:
+                cache.clear()
+            cache[key] = value
+    return value
+
+
 def _cached_channel_limit(*args) -> float:
     """:func:`_channel_limit`, remembered per process: the points of a sweep mostly share their
     string, so the eigenvalue problem is solved once per distinct chain, not once per point."""
-    key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in args)).digest()
-    with _CACHE_LOCK:
-        limit = _CACHE.get(key)
-    if limit is None:  # solved outside the lock: two threads may both solve it, same result
-        limit = _channel_limit(*args)
-        with _CACHE_LOCK:
-            if len(_CACHE) >= _CACHE_SIZE:
-                _CACHE.clear()
-            _CACHE[key] = limit
-    return limit
+    return remembered(_CACHE, _CACHE_LOCK, _CACHE_SIZE, args, _channel_limit)
 
 
 def known_limits() -> dict[bytes, float]:
