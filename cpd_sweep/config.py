@@ -11,7 +11,7 @@ A case file (one run)::
     axial_impact_amplitude = 5e3
 
     [solver]                   # dt (s or "auto"), t_end, t_transient, dt_safety, ...
-    [output]                   # stride
+    [output]                   # stride; time_epoch = "2000-01-01" for calendar-form time
     [severity]                 # optional: a grading table shaped like
                                # cpd_sweep/data/severity_table.toml's [severity]
     [initial]                  # optional: start from the final state saved in a result file
@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from cpd_sweep.calendar_time import parse_epoch
 from cpd_sweep.model.grading import SeverityTable, load_table
 from cpd_sweep.model.params import Params, check_keys, check_table, make_params, suggest
 from cpd_sweep.model.point import check_start
@@ -50,6 +51,7 @@ class Case:
     severity: SeverityTable | None = None  # None: the shipped default table
     initial: str | None = None  # result file whose final state starts the run
     initial_point: dict | None = None  # coordinates of the state in a multi-state result
+    time_epoch: str = ""  # [output] time_epoch: the file's time in "s since <epoch>" if set
 
 
 def list_presets() -> list[str]:
@@ -105,10 +107,16 @@ def make_solver(table: dict, prefix: str = "solver.") -> Solver:
 
 def make_output(table: dict, prefix: str = "output.") -> Output:
     """Validated :class:`Output` from an ``[output]`` table."""
-    check_keys(table, ["stride"], prefix)
+    check_keys(table, ["stride", "time_epoch"], prefix)
     output = Output(stride=table.get("stride", Output.stride))
     check_output(output, prefix + "stride")
     return output
+
+
+def file_epoch(table: dict, prefix: str = "output.") -> str:
+    """The ``time_epoch`` of an ``[output]`` table in UDUNITS form, "" if absent
+    (:mod:`cpd_sweep.calendar_time`)."""
+    return parse_epoch(table["time_epoch"], prefix + "time_epoch") if "time_epoch" in table else ""
 
 
 def read_text(path: str | Path) -> str:
@@ -172,6 +180,7 @@ def parse_case(text: str) -> Case:
                 initial=from_file, initial_point=point,
                 solver=make_solver(doc.get("solver", {})),
                 output=make_output(doc.get("output", {})), text=text,
+                time_epoch=file_epoch(doc.get("output", {})),
                 severity=load_table({"severity": doc["severity"]}) if "severity" in doc else None)
     if from_file is not None:  # checked before anything runs (the run reads it again)
         check_start(case.params, case.solver, read_state(from_file, point))

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import xarray as xr
 
+from cpd_sweep.calendar_time import from_calendar, to_calendar
+
 # Free space [bytes] under which a failed NetCDF write counts as "disk full": HDF5 reports
 # ENOSPC only as "NetCDF: HDF error", so the folder's free space tells.
 NEARLY_FULL_BYTES = 1 << 20
@@ -79,10 +81,11 @@ def results_format(path: str | Path, key: str = "-o") -> str:
 
 
 def open_results(path: str | Path) -> xr.Dataset:
-    """Load a results file or zarr store (by its suffix) into memory."""
-    if results_format(path) == "zarr":
-        return xr.load_dataset(path, engine="zarr")
-    return xr.load_dataset(path)
+    """Load a results file or zarr store (by its suffix) into memory, ``time`` in seconds
+    since the start of the run also where the file stores it in calendar form
+    (:mod:`cpd_sweep.calendar_time`)."""
+    engine = "zarr" if results_format(path) == "zarr" else None
+    return from_calendar(xr.load_dataset(path, engine=engine, decode_times=False))
 
 
 def clear_temporaries(out: str | Path) -> None:
@@ -140,6 +143,7 @@ def _umask() -> int:
 def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
     path = Path(path)
+    ds = to_calendar(ds)  # the time axis in "s since <epoch>" if the output asks for it
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -171,7 +175,7 @@ def write_zarr(ds: xr.Dataset, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent))
     # fixed-width strings as variable-length ones: zarr v3 specifies only the latter
-    ds = ds.copy().assign({n: v.astype(object) for n, v in ds.data_vars.items()
+    ds = to_calendar(ds).copy().assign({n: v.astype(object) for n, v in ds.data_vars.items()
                            if v.dtype.kind == "U"})
     try:
         with warnings.catch_warnings():  # zarr v3 has no consolidated metadata in its spec

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from cpd_sweep.calendar_time import EPOCH_ATTR
 from cpd_sweep.config import Case, load_case
 from cpd_sweep.io import refuse_input_as_output, write_results_file
 from cpd_sweep.lock import output_lock
@@ -95,5 +96,7 @@ def run_case(case: Case | str | Path, out_path: str | Path,
                       case_text=case.text, severity=case.severity,
                       history=history or f"cpd_sweep.run_case {source or case.name}",
                       progress=progress)
+        if case.time_epoch:
+            ds.attrs[EPOCH_ATTR] = case.time_epoch
         write_results_file(ds, out_path)  # NetCDF, or a zarr store for -o x.zarr
     return ds

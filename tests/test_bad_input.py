@@ -83,6 +83,8 @@ ROWS = [
     ("case solver key typo", case("t_end = 0.2", "t_ned = 0.2"), [], ["solver.t_ned"]),
     ("case stride negative", case("stride = 5", "stride = -1"), [], ["output.stride = -1"]),
     ("case stride float", case("stride = 5", "stride = 1.5"), [], ["output.stride = 1.5"]),
+    ("case time_epoch not a date", case("stride = 5", 'stride = 5\ntime_epoch = "t0"'), [],
+     ["output.time_epoch = 't0'", "ISO 8601"]),
     # --- case files: malformed documents ---
     ("case random bytes", RANDOM, [], ["{file}", "not a text file", "UTF-8"]),
     ("case not toml", "[case\nname = 1", [], ["{file}", "not valid TOML"]),
@@ -174,6 +176,11 @@ ROWS = [
                               'workers = 0'), [], ["compute.workers = 0"]),
     ("sweep summary unknown", sweep("[output]", '[output]\nsummary = ["S9"]'), [],
      ["output.summary: unknown name 'S9'"]),
+    ("sweep time_epoch number", sweep("[output]", "[output]\ntime_epoch = 2000"), [],
+     ["output.time_epoch = 2000", "ISO 8601"]),
+    ("sweep time_epoch with a zone", sweep("[output]", "[output]\ntime_epoch = "
+                                           "2000-01-01T00:00:00+02:00"), [],
+     ["output.time_epoch", "in UTC"]),
     ("sweep bad name", sweep('name = "tiny"', 'name = "a/b"'), [], ["sweep.name = 'a/b'"]),
     ("sweep element axis longer than pipe",
      sweep("axial_impact_amplitude = [5e3, 0.0]", "element_length = [50.0, 5000.0]").replace(

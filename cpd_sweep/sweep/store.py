@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from cpd_sweep.calendar_time import EPOCH_ATTR
 from cpd_sweep.io import results_format, write_netcdf
 from cpd_sweep.model.dataset import TIME_ATTRS, provenance_attrs
 from cpd_sweep.model.grading import GRADE_VARS, LEVEL_FLAGS, grade, load_table
@@ -203,6 +204,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         "t_transient": float(solver.t_transient),  # s: start of the summaries' window
         "history": history,
         **sweep_attrs(sweep),  # fixed_parameters, solver_json, trace_stride
+        **({EPOCH_ATTR: out.time_epoch} if out.time_epoch else {}),  # io writes calendar time
     })
     return ds
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from cpd_sweep.config import (
     check_preset,
+    file_epoch,
     make_solver,
     merged_params,
     parse_initial,
@@ -42,7 +43,8 @@ from cpd_sweep.sweep.grid import Grid, validate_points, validate_steady
 TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial",
           "continuation")
 HEAD_KEYS = ("name", "description", "preset")
-OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis", "path")
+OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis", "path",
+               "time_epoch")
 ANALYSES = ("simulation", "stability")
 # tables that mean nothing to the linear analysis: refused with output.analysis = "stability"
 NOT_FOR_STABILITY = ("solver", "continuation", "initial", "severity")
@@ -70,7 +72,8 @@ class SweepOutput:
     point runs ``run_point``) or "stability" (each point's leading characteristic root,
     ``model.root_dataset.leading_root``; ``summary`` is then :data:`ROOT_NAMES`); ``path``:
     the results path when the command line gives none (``.nc`` or ``.zarr``; "" for
-    results/<name>.nc)."""
+    results/<name>.nc); ``time_epoch``: "" (time in s), or the UDUNITS epoch of the file's
+    calendar-form time axis (:mod:`cpd_sweep.calendar_time`)."""
 
     summary: tuple = SUMMARY_NAMES
     traces: tuple = ()
@@ -79,6 +82,7 @@ class SweepOutput:
     save_state: bool = False
     analysis: str = "simulation"
     path: str = ""
+    time_epoch: str = ""
 
     @property
     def kernel_output(self) -> Output:
@@ -171,7 +175,8 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
     save = table.get("save_state", False)
     if not isinstance(save, bool):
         raise ValueError(f"output.save_state = {save!r}: must be true or false")
-    return SweepOutput(out["summary"], out["traces"], stride, ref, save, path=path)
+    return SweepOutput(out["summary"], out["traces"], stride, ref, save, path=path,
+                       time_epoch=file_epoch(table))
 
 
 def is_chunk_size(value) -> bool:
