@@ -83,6 +83,9 @@ def merged_params(preset: str | None, overrides: dict, prefix: str = "params.") 
     if "sections" in overrides:
         for key in [k for k in values if k.startswith(("pipe_", "collar_"))]:
             values.pop(key)
+    if overrides.get("bit_model") == "massless":  # the preset's bit mass is not the user's
+        for key in ("bit_mass", "bit_inertia"):
+            values.pop(key, None)
     values.update(overrides)
     return make_params(values, prefix=prefix)
 

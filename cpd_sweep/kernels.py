@@ -15,8 +15,8 @@ from cpd_sweep.numerics.jit import njit, njit_loop
 from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
 from cpd_sweep.numerics.slow import slow_samples
 from cpd_sweep.physics.impact import impact_loads
-from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
-                                      N_DIAG)
+from cpd_sweep.physics.layout import (D_BIT_ACC, D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB,
+                                      D_WOB, N_DIAG)
 from cpd_sweep.physics.rhs import blade_sector, chain_rows, rhs, state_views
 
 STATUS_OK, STATUS_NON_FINITE = 0, 1
@@ -26,12 +26,12 @@ BLOW_UP = 1e12
 
 
 @njit
-def _record(trace, col, t, y, k1, diag, n):
+def _record(trace, col, t, y, diag, n):
     b = n - 1
     trace[0, col] = t
     trace[1, col] = y[b]
     trace[2, col] = y[n + b]
-    trace[3, col] = k1[n + b]  # acceleration from the right-hand side, not differenced
+    trace[3, col] = diag[D_BIT_ACC]  # the right-hand side's (a massless bit's: see physics.rhs)
     trace[4, col] = y[2 * n + b]
     trace[5, col] = y[3 * n + b]
     trace[6, col] = diag[D_WOB]
@@ -101,12 +101,12 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
         fa, ft = impact_loads(p, t)
         rhs(t, y_v, k1_v, p, rows, hist, meta, diag, fa, ft, sector, recorded)
         if recorded:
-            _record(trace, col, t, y, k1, diag, n)
+            _record(trace, col, t, y, diag, n)
             col += 1
         if step == next_record:
             next_record += stride
         if step >= n_transient:
-            acc_update(acc, t, k1[n + b], y[n + b], y[3 * n + b], y[b], diag[D_WOB],
+            acc_update(acc, t, diag[D_BIT_ACC], y[n + b], y[3 * n + b], y[b], diag[D_WOB],
                        diag[D_TOB], omega0, stick_threshold)
         if step == p.n_steps:
             break

@@ -89,8 +89,9 @@ def build_chain(p) -> Chain:
         le += [length] * n_el
         da += [s.get("axial_drag", 0.0) * length] * n_el
         dt += [s.get("torsional_drag", 0.0) * length] * n_el
-    mass = np.array(m + [p.bit_mass])
-    inertia = np.array(j + [p.bit_inertia])
+    massless = p.bit_model == "massless"  # the bit node without mass or inertia
+    mass = np.array(m + [0.0 if massless else p.bit_mass])
+    inertia = np.array(j + [0.0 if massless else p.bit_inertia])
     ka, kt = np.array(ka), np.array(kt)
     return Chain(mass, inertia, ka, kt,
                  axial_damping=p.rayleigh_alpha * mass[:-1] + p.rayleigh_beta * ka,

@@ -39,6 +39,10 @@ _CACHE_SIZE = 256
 
 
 def _highest(mass: np.ndarray, stiffness: np.ndarray, top_k: float, bit_k: float) -> float:
+    if mass.size > 1 and mass[-1] == 0.0:
+        # a massless bit: the nodes above, with the bit held rigidly to the last of them (its
+        # stiffness bit_k at that node: the stiffest the bit's first-order link makes it)
+        mass, stiffness = mass[:-1], stiffness[:-1]
     k = _tridiagonal(top_k, stiffness, mass.size)
     k[-1, -1] += bit_k
     s = 1.0 / np.sqrt(mass)
@@ -72,6 +76,11 @@ def chatter_warning(p, chain, dt: float, reversal_rate: float) -> str:
     limit = reversal_limit(p, chain)
     if not reversal_rate > limit:
         return ""
+    if chain.mass[-1] == 0.0:  # a massless bit: no wear-flat kick, its speed is solved for
+        return (f"{CHATTER_PREFIX}: the massless bit's axial speed reversed {reversal_rate:.4g} "
+                f"times per second, more than 2 f_max = {limit:.4g} (the fastest motion of the "
+                "chain's modes): not a motion of the chain; a smaller dt tells whether it "
+                "is the step")
     kick = p.contact_stress * p.bit_radius * p.wear_flat_length * dt / chain.mass[-1]
     ratio = f" ({kick / p.feed_velocity:.3g} V0)" if p.feed_velocity > 0 else ""
     return (f"{CHATTER_PREFIX}: the bit's axial speed reversed {reversal_rate:.4g} times per "

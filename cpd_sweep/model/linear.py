@@ -196,6 +196,10 @@ def check_steady(p) -> None:
                          f"Karnopp band reaches the rotary speed {p.rotary_speed!r} rad/s, so "
                          "steady drilling is inside the stick law; the stability analysis "
                          "needs rotary_speed > static_friction_speed")
+    if p.bit_model == "massless":
+        raise ValueError("params.bit_model = 'massless': the stability analysis linearises a "
+                         "bit node with mass and inertia; it is not built for the massless "
+                         "bit (use 'massive', or simulate)")
     if p.axial_motion == "imposed" and p.torsional_motion == "imposed":
         raise ValueError("params.axial_motion and params.torsional_motion are both 'imposed': "
                          "nothing moves, there is no root; simulate at least one channel")

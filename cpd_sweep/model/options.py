@@ -11,7 +11,9 @@ Every option is off by default, and off gives the paper's model bit for bit
   reference code's "whenever the bit moves down");
 - ``static_friction``: a Karnopp stick law at the bit;
 - ``axial_contact``: the wear-flat contact as a set-valued force (a bit at rest axially is
-  held while the force on it stays inside the contact's range).
+  held while the force on it stays inside the contact's range);
+- ``bit_model``: the bit a node with mass and inertia (the paper), or massless (its balances
+  algebraic, as at the boundary of the distributed models; ``model.massless``).
 
 :func:`option_fields` is called by ``params.py`` with its ``Field`` class (this module imports
 nothing from it, so there is no import cycle).
@@ -27,6 +29,7 @@ LUMPED_DRAG_KEYS = ("node_axial_drag", "node_torsional_drag")
 CONTACT_SWITCHES = ("paper", "moving_down")
 STATIC_FRICTION_LAWS = ("none", "karnopp")
 AXIAL_CONTACT_LAWS = ("paper", "set_valued")
+BIT_MODELS = ("massive", "massless")
 
 _DRAG_SOURCE = ("0: the paper has no absolute damping; viscous mud drag of the reference "
                 "models (Aarsnes and van de Wouw 2019)")
@@ -64,6 +67,12 @@ def option_fields(F) -> tuple:
           "inside [0, sigma a l] (caught within one step)", choices=AXIAL_CONTACT_LAWS,
           source="set_valued: the reference code of Aarsnes and van de Wouw (2019) clamps "
                  "W_f to the force balance at rest"),
+        F("bit_model", "", "massive", "the bit: massive = a node of bit_mass and bit_inertia "
+          "(the paper), massless = no mass or inertia, its balances solved as constraints "
+          "(needs axial_contact = set_valued, static_friction = karnopp at ratio 1 and damping "
+          "across the last element or at the bit)", choices=BIT_MODELS,
+          source="massless: the bit boundary of the distributed models (Aarsnes and van de "
+                 "Wouw 2019; Germay et al. 2009)"),
     )
 
 

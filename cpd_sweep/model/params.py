@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from cpd_sweep.model.massless import check_given
 from cpd_sweep.model.options import (LUMPED_DRAG_KEYS, SECTION_DRAG_KEYS, SHORTCUT_DRAG_FIELDS,
                                      option_fields)
 
@@ -314,6 +315,7 @@ def make_params(values: dict | None = None, *, prefix: str = "params.") -> Param
         else:
             allowed = list(FIELDS) + ["rotary_speed_rpm", "sections", "lumped"]
             raise ValueError(f"{prefix}{key}: unknown parameter{suggest(key, allowed)}")
+    check_given(values, prefix)
     p = Params(**kwargs)
     validate(p, prefix)
     return p

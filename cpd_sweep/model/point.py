@@ -13,6 +13,7 @@ from cpd_sweep import kernels
 from cpd_sweep.model.chain import Chain, build_chain, buoyancy_factor
 from cpd_sweep.model.chatter import chatter_warning
 from cpd_sweep.model.initial import initial_state
+from cpd_sweep.model.massless import check_bit_model
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.options import has_drag
 from cpd_sweep.model.solver import Output, Solver, Status, check_output, check_solver, check_steps
@@ -29,6 +30,7 @@ from cpd_sweep.numerics.history import M_OUT_OF_RANGE, history_init, ring_size
 from cpd_sweep.numerics.slow import slow_samples
 from cpd_sweep.physics.layout import (
     AXIAL_CONTACT_CODES,
+    BIT_MODEL_CODES,
     CONTACT_CODES,
     LAW_CODES,
     MOTION_CODES,
@@ -71,8 +73,9 @@ def chain_table(p, chain: Chain) -> np.ndarray:
     """The kernel's (N_CHAIN_ROWS, n) chain table (layout in ``physics.layout``)."""
     n = chain.n_nodes
     tab = np.zeros((N_CHAIN_ROWS, n))
-    tab[ROW_INV_MASS] = 1.0 / chain.mass
-    tab[ROW_INV_INERTIA] = 1.0 / chain.inertia
+    # a massless bit's node (model.massless): 0, its own balance is solved in physics.massless
+    tab[ROW_INV_MASS] = np.divide(1.0, chain.mass, out=np.zeros(n), where=chain.mass > 0)
+    tab[ROW_INV_INERTIA] = np.divide(1.0, chain.inertia, out=np.zeros(n), where=chain.inertia > 0)
     tab[ROW_K_AXIAL, :n - 1] = chain.axial_stiffness
     tab[ROW_K_TORSION, :n - 1] = chain.torsional_stiffness
     tab[ROW_C_AXIAL, :n - 1] = chain.axial_damping
@@ -130,7 +133,8 @@ def run_record(p, dt: float, solver: Solver, output: Output, t0: float = 0.0,
         passes=p.deepest_cut_passes if p.delay_rule == "deepest_cut" else 1,
         drag=int(has_drag(p)), contact=CONTACT_CODES[p.contact_switch],
         stick=STATIC_FRICTION_CODES[p.static_friction], stick_speed=p.static_friction_speed,
-        static_ratio=p.static_friction_ratio, axial_set=AXIAL_CONTACT_CODES[p.axial_contact])
+        static_ratio=p.static_friction_ratio, axial_set=AXIAL_CONTACT_CODES[p.axial_contact],
+        massless=BIT_MODEL_CODES[p.bit_model])
     for key, val in values.items():
         rec[key] = val
     return rec
@@ -184,6 +188,7 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
     check_output(output)
     chain = build_chain(p)
     n = chain.n_nodes
+    check_bit_model(p, chain)
     check_start(p, solver, start, n)
     dt = resolve_dt(p, chain, solver)
     dphi = solver.history_resolution * p.rotary_speed * dt

@@ -19,6 +19,8 @@ import threading
 
 import numpy as np
 
+from cpd_sweep.model.massless import reduced_eigenvalues
+
 
 def _tridiagonal(values_top, element_values, n):
     mat = np.zeros((n, n))
@@ -33,13 +35,16 @@ def _tridiagonal(values_top, element_values, n):
 
 def channel_eigenvalues(inertia, stiffness, damping, top_k, top_c, bit_k=0.0, drag=None):
     """Eigenvalues [1/s] of one linear channel in first-order form; ``drag`` (n,) is the
-    nodes' absolute damping (on the diagonal of C)."""
+    nodes' absolute damping (on the diagonal of C). A last node without inertia (a massless
+    bit) has a first-order balance instead (``model.massless.reduced_eigenvalues``)."""
     n = inertia.size
     k_mat = _tridiagonal(top_k, stiffness, n)
     c_mat = _tridiagonal(top_c, damping, n)
     if drag is not None:
         c_mat += np.diag(drag)
     k_mat[-1, -1] += bit_k
+    if n > 1 and inertia[-1] == 0.0:
+        return reduced_eigenvalues(inertia, k_mat, c_mat)
     a = np.zeros((2 * n, 2 * n))
     a[:n, n:] = np.eye(n)
     a[n:, :n] = -k_mat / inertia[:, None]

@@ -28,6 +28,7 @@ MOTION_CODES = {"simulated": 0, "imposed": 1}
 CONTACT_CODES = {"paper": 0, "moving_down": 1}
 STATIC_FRICTION_CODES = {"none": 0, "karnopp": 1}
 AXIAL_CONTACT_CODES = {"paper": 0, "set_valued": 1}
+BIT_MODEL_CODES = {"massive": 0, "massless": 1}
 
 RUN_DTYPE = np.dtype([
     ("V0", "f8"), ("Omega0", "f8"),                     # top-drive feed m/s, speed rad/s
@@ -49,11 +50,13 @@ RUN_DTYPE = np.dtype([
     ("stick_speed", "f8"),  # Karnopp band [rad/s]
     ("static_ratio", "f8"),  # static / dynamic wear-flat friction torque [-]
     ("axial_set", "i8"),  # AXIAL_CONTACT_CODES
+    ("massless", "i8"),  # BIT_MODEL_CODES (physics.massless)
 ])
 
-# diagnostics written by every right-hand-side call (index into ``diag``)
-D_WOB, D_TOB, D_DOC, D_TAU, D_HOOK, D_SURFACE_TORQUE = range(6)
-N_DIAG = 6
+# diagnostics written by every right-hand-side call (index into ``diag``); D_BIT_ACC: the bit's
+# axial acceleration [m/s2] (its node's, or a massless bit's speed change over the last step)
+D_WOB, D_TOB, D_DOC, D_TAU, D_HOOK, D_SURFACE_TORQUE, D_BIT_ACC = range(7)
+N_DIAG = 7
 
 # traces recorded every ``stride`` steps (index into the trace array's first axis)
 TRACE_NAMES = ("time", "bit_axial_displacement", "bit_axial_velocity", "bit_axial_acceleration",

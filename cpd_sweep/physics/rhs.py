@@ -22,6 +22,13 @@ branch of :func:`rhs` and ``bit_rock.karnopp_direction``. Set-valued axial conta
 (``bit_rock.set_valued_contact``), computed before the torsional switch, which takes its
 friction torque from it.
 
+Massless bit, an option (``p.massless``): the bit node's balances are algebraic; its speeds
+come from ``physics.massless.massless_bit`` at every call and are written into the state given
+(the chain table has a zero inverse mass and inertia at the bit, so the node's own
+accelerations are 0 and ``u_b``, ``theta_b`` integrate those speeds). ``diag[D_BIT_ACC]`` is
+then the bit speed's change since the state was last written, per ``dt``: at a step's first
+call, over the last step.
+
 Depth of cut (Eq. 13-14): ``d = u_b(t) - u_b(t - tau)`` with ``theta_b(t) - theta_b(t - tau) =
 2 pi / N``, read from the angle-indexed history (``numerics.history``) at every call, RK4 stages
 included. ``tau`` itself is ``t - T(theta_b - 2 pi / N)``. With ``delay_rule = "deepest_cut"`` the
@@ -41,8 +48,9 @@ from cpd_sweep.numerics.jit import njit_inline
 from cpd_sweep.physics.bit_rock import (bit_rock_loads, contact_factor, karnopp_direction,
                                         set_valued_contact)
 from cpd_sweep.physics.impact import impact_loads
-from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
-                                      ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
+from cpd_sweep.physics.massless import massless_bit
+from cpd_sweep.physics.layout import (D_BIT_ACC, D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB,
+                                      D_WOB, ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
                                       ROW_DRAG_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
                                       ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, ROW_ZERO)
 
@@ -156,8 +164,18 @@ def rhs(t, x, dx, p, rows, hist, meta, diag, fa, ft, sector, want_tau):
     doc = u[b] - u_prev
     hook = p.k0a * (u[0] - p.V0 * t) + p.c0a * (v[0] - p.V0)
     surface_torque = p.k0t * (p.Omega0 * t - th[0]) + p.c0t * (p.Omega0 - om[0])
-    wob, tob = 0.0, 0.0
-    if p.law == 1:
+    wob, tob, acc_b = 0.0, 0.0, 0.0
+    if p.massless == 1:
+        # the bit's balances are algebraic: its speeds from the branch solve, written into the
+        # state (the chain's last element reads them; the node's own derivative stays 0)
+        v_b, om_b, wob, tob = massless_bit(u, v, th, om, p, rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
+                                           rows[ROW_K_TORSION], rows[ROW_C_TORSION],
+                                           rows[ROW_DRAG_AXIAL], rows[ROW_DRAG_TORSION], doc, fa,
+                                           ft)
+        acc_b = (v_b - v[b]) / p.dt  # at a step's first call: the change over the last step
+        v[b] = v_b
+        om[b] = om_b
+    elif p.law == 1:
         nd = p.N * doc
         contact = contact_factor(nd, v[b], p.contact)
         if p.axial_set == 1 and p.axial_imposed == 0:
@@ -202,6 +220,7 @@ def rhs(t, x, dx, p, rows, hist, meta, diag, fa, ft, sector, want_tau):
                                  rows[ROW_WEIGHT], -hook, fa - wob, dv, du)
         if p.drag == 1:
             add_drag(v, rows[ROW_INV_MASS], rows[ROW_DRAG_AXIAL], dv)
+    diag[D_BIT_ACC] = acc_b if p.massless == 1 else dv[b]
     if p.torsional_imposed == 1:
         for i in range(n):
             dth[i] = om[i]

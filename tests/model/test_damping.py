@@ -27,6 +27,7 @@ from cpd_sweep.model.params import make_params
 from cpd_sweep.model.point import chain_table, run_point, run_record
 from cpd_sweep.model.solver import Output, Solver, Status
 from cpd_sweep.numerics.history import history_init
+from cpd_sweep.physics.layout import N_DIAG
 from cpd_sweep.physics.rhs import chain_rows, rhs_at, state_views
 
 # alpha and beta both large enough to matter: alpha j_i ~ beta k_it on a 25 m pipe element
@@ -85,7 +86,7 @@ def kernel_rhs(p):
 
     def f(y):
         dy = np.zeros(4 * n)
-        rhs_at(0.0, state_views(y, n), state_views(dy, n), rec, rows, hist, meta, np.zeros(6))
+        rhs_at(0.0, state_views(y, n), state_views(dy, n), rec, rows, hist, meta, np.zeros(N_DIAG))
         return dy
     return f, n
 

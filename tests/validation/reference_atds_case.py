@@ -20,7 +20,10 @@ Two discretisations of the string:
   the bottom node is the bit, 351 kg and 1.22 kg m2, the nearest to a massless bit that the
   chain's own lumping gives;
 - ``"paper"``: the paper's lumping (each node the whole element below it), the bit node one
-  element (701 kg, 2.44 kg m2).
+  element (701 kg, 2.44 kg m2);
+- ``"massless"``: the paper's lumping with a massless bit (``bit_model = "massless"``, with the
+  set-valued contact it needs; docs/validation.md, "Massless bit"): the 80 nodes carry the
+  string's whole mass, the bit keeps one element's drag (the damping its balance needs).
 """
 from __future__ import annotations
 
@@ -62,15 +65,16 @@ def reference_case(rpm: float = 30.0, chain: str = "lumped", **overrides):
             node_axial_drag=[f * ca for f in half[:-1]] + [0.0],
             node_torsional_drag=[f * ct for f in half[:-1]] + [0.0]),
             bit_axial_drag=0.5 * ca, bit_torsional_drag=0.5 * ct)
-    elif chain == "paper":
-        values.update(
+    elif chain in ("paper", "massless"):
+        bit = (dict(bit_mass=m, bit_inertia=j) if chain == "paper" else
+               dict(bit_model="massless", axial_contact="set_valued"))
+        values.update(bit,
             sections=[{"length": LENGTH, "outer_diameter": 2 * OUTER,
                        "inner_diameter": 2 * INNER, "axial_drag": 2 * DRAG_RATE * RHO * AREA,
                        "torsional_drag": 2 * DRAG_RATE * RHO * POLAR}],
-            element_length=ELEMENT, bit_mass=m, bit_inertia=j, bit_axial_drag=ca,
-            bit_torsional_drag=ct)
+            element_length=ELEMENT, bit_axial_drag=ca, bit_torsional_drag=ct)
     else:
-        raise ValueError(f"chain = {chain!r}: allowed: lumped, paper")
+        raise ValueError(f"chain = {chain!r}: allowed: lumped, paper, massless")
     values.update(overrides)
     return make_params(values)
 
