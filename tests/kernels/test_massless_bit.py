@@ -38,34 +38,41 @@ def run(p, t_end, dt=1e-4, stride=10):
     return r
 
 
+def three_node(**kw):
+    """A three-node string with a massless bit: params, run record, chain rows."""
+    p = make_params(dict(MASSLESS, sections=[{"length": 50.0, "outer_diameter": 0.1651,
+                                                "inner_diameter": 0.0714}],
+                         bit_axial_drag=300.0, bit_torsional_drag=2.0, **kw))
+    tab = chain_table(p, build_chain(p))
+    rows = tuple(tab[r] for r in (ROW_K_AXIAL, ROW_C_AXIAL, ROW_K_TORSION, ROW_C_TORSION,
+                                  ROW_DRAG_AXIAL, ROW_DRAG_TORSION))
+    return p, run_record(p, 1e-4, Solver(), Output())[0], rows
+
+
+def random_states(rng, count):
+    for _ in range(count):
+        u, v, th, om = (rng.normal(size=3) * s for s in (4e-4, 0.05, 0.05, 5.0))
+        yield u, v, th, om, rng.uniform(-2e-4, 1e-3), rng.normal() * 2e4, rng.normal() * 2e3
+
+
+def residuals(rows, u, v, th, om, fa, ft, v_b, om_b, wob, tob):
+    """What is left of the bit's axial [N] and torsional [N m] balances."""
+    ka, ca, kt, ct, da, dtor = rows
+    return (ka[1] * (u[1] - u[2]) + ca[1] * (v[1] - v_b) + fa - da[2] * v_b - wob,
+            kt[1] * (th[1] - th[2]) + ct[1] * (om[1] - om_b) + ft - dtor[2] * om_b - tob)
+
+
 def test_the_branch_solve_balances_the_bit_inside_the_set_valued_law():
     # random states of a three-node string: the speeds returned must make the massless
     # bit's balances hold exactly, with the rock's loads inside the law's set at those speeds
-    p = make_params(dict(MASSLESS, sections=[{"length": 50.0, "outer_diameter": 0.1651,
-                                                "inner_diameter": 0.0714}],
-                         bit_axial_drag=300.0, bit_torsional_drag=2.0))
-    chain = build_chain(p)
-    rec = run_record(p, 1e-4, Solver(), Output())[0]
-    tab = chain_table(p, chain)
-    ka, ca, kt, ct = (tab[r] for r in (ROW_K_AXIAL, ROW_C_AXIAL, ROW_K_TORSION, ROW_C_TORSION))
-    da, dtor = tab[ROW_DRAG_AXIAL], tab[ROW_DRAG_TORSION]
+    p, rec, rows = three_node()
     a, n_bl = p.bit_radius, p.blade_count
     w_max = p.contact_stress * a * p.wear_flat_length
     k_f = 0.5 * p.friction_coefficient * p.bit_geometry_factor * a
-    rng = np.random.default_rng(13)
     seen = set()
-    for _ in range(4000):
-        u, v, th, om = (rng.normal(size=3) for _ in range(4))
-        u *= 4e-4
-        v *= 0.05
-        th *= 0.05
-        om *= 5.0
-        doc = rng.uniform(-2e-4, 1e-3)
-        fa, ft = rng.normal() * 2e4, rng.normal() * 2e3
-        v_b, om_b, wob, tob = massless_bit(u, v, th, om, rec, ka, ca, kt, ct, da, dtor, doc,
-                                           fa, ft)
-        axial = ka[1] * (u[1] - u[2]) + ca[1] * (v[1] - v_b) + fa - da[2] * v_b - wob
-        twist = kt[1] * (th[1] - th[2]) + ct[1] * (om[1] - om_b) + ft - dtor[2] * om_b - tob
+    for u, v, th, om, doc, fa, ft in random_states(np.random.default_rng(13), 4000):
+        v_b, om_b, wob, tob = massless_bit(u, v, th, om, rec, *rows, doc, fa, ft)
+        axial, twist = residuals(rows, u, v, th, om, fa, ft, v_b, om_b, wob, tob)
         assert abs(axial) <= 1e-9 * (abs(fa) + abs(wob) + w_max)
         assert abs(twist) <= 1e-9 * (abs(ft) + abs(tob) + k_f * w_max)
         nd = n_bl * doc
@@ -87,6 +94,19 @@ def test_the_branch_solve_balances_the_bit_inside_the_set_valued_law():
             assert -k_f * f_hi - tol <= tob <= t_cut + k_f * f_hi + tol
         seen.add((np.sign(v_b), np.sign(om_b)))
     assert len(seen) >= 7  # moving down, lifting off and held, turning both ways and held
+
+
+@pytest.mark.parametrize("imposed", ["axial_motion", "torsional_motion"])
+def test_an_imposed_channel_keeps_its_speed_and_the_other_balances(imposed):
+    p, rec, rows = three_node(**{imposed: "imposed"})
+    law_w = p.contact_stress * p.bit_radius * p.wear_flat_length
+    for u, v, th, om, doc, fa, ft in random_states(np.random.default_rng(7), 500):
+        v_b, om_b, wob, tob = massless_bit(u, v, th, om, rec, *rows, doc, fa, ft)
+        axial, twist = residuals(rows, u, v, th, om, fa, ft, v_b, om_b, wob, tob)
+        if imposed == "axial_motion":
+            assert v_b == v[2] and abs(twist) <= 1e-9 * (abs(ft) + abs(tob) + law_w)
+        else:
+            assert om_b == om[2] and abs(axial) <= 1e-9 * (abs(fa) + abs(wob) + law_w)
 
 
 @pytest.mark.parametrize("key, value, overrides", [
@@ -235,3 +255,20 @@ def test_the_linear_stability_analysis_refuses_the_massless_bit():
     from cpd_sweep.model.linear import linear_model
     with pytest.raises(ValueError, match="params.bit_model = 'massless'"):
         linear_model(paper(bit_model="massless"))
+
+
+def test_the_step_limit_is_where_rk4_on_the_massless_bit_goes_unstable(monkeypatch):
+    # steady drilling is an exact fixed point: below the limit round-off stays round-off,
+    # above it the bit's first-order link grows it to the size of the feed (the switches
+    # then cap it) within 1 s
+    import cpd_sweep.model.point as point
+    p = paper(bit_model="massless")
+    limit = stability_limit(p, build_chain(p))
+    with pytest.raises(ValueError, match="above the RK4 stability limit"):
+        run_point(p, Solver(dt=1.01 * limit, t_end=0.1))
+    monkeypatch.setattr(point, "stability_limit", lambda p, chain: 1.0)
+    growth = []
+    for factor in (0.95, 1.05):
+        r = run(p, 1.0, dt=factor * limit, stride=1)
+        growth.append(np.abs(trace(r, "bit_axial_velocity") - p.feed_velocity).max())
+    assert growth[0] < 1e-9 < 1e-6 < growth[1], growth
