@@ -48,11 +48,11 @@ from cpd_sweep.numerics.jit import njit_inline
 from cpd_sweep.physics.bit_rock import (bit_rock_loads, contact_factor, karnopp_direction,
                                         set_valued_contact)
 from cpd_sweep.physics.impact import impact_loads
-from cpd_sweep.physics.massless import massless_bit
 from cpd_sweep.physics.layout import (D_BIT_ACC, D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB,
                                       D_WOB, ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
                                       ROW_DRAG_TORSION, ROW_INV_INERTIA, ROW_INV_MASS,
                                       ROW_K_AXIAL, ROW_K_TORSION, ROW_WEIGHT, ROW_ZERO)
+from cpd_sweep.physics.massless import massless_bit
 
 
 @njit_inline

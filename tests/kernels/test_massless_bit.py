@@ -19,8 +19,14 @@ from cpd_sweep.model.params import make_params
 from cpd_sweep.model.point import chain_table, run_point, run_record
 from cpd_sweep.model.solver import Output, Solver, Status
 from cpd_sweep.model.stability import channel_eigenvalues, stability_limit
-from cpd_sweep.physics.layout import (ROW_C_AXIAL, ROW_C_TORSION, ROW_DRAG_AXIAL,
-                                      ROW_DRAG_TORSION, ROW_K_AXIAL, ROW_K_TORSION)
+from cpd_sweep.physics.layout import (
+    ROW_C_AXIAL,
+    ROW_C_TORSION,
+    ROW_DRAG_AXIAL,
+    ROW_DRAG_TORSION,
+    ROW_K_AXIAL,
+    ROW_K_TORSION,
+)
 from cpd_sweep.physics.massless import massless_bit
 
 LAWS = dict(axial_contact="set_valued", static_friction="karnopp")
@@ -190,7 +196,7 @@ def test_steady_drilling_of_the_massless_bit_is_the_closed_form():
     # TOB the law's there, and the hook load the buoyed weight of the string alone less the WOB
     p = paper(bit_model="massless", initial_state="steady")
     r = run(p, 2.0)
-    d0, wob0, tob0 = steady_law(p)
+    _, wob0, tob0 = steady_law(p)
     mass, _ = pipe_section_integrals(p)
     hook0 = buoyancy_factor(p) * p.gravity * mass - wob0
     per_rev = p.blade_count * trace(r, "depth_of_cut")
@@ -261,7 +267,7 @@ def test_the_step_limit_is_where_rk4_on_the_massless_bit_goes_unstable(monkeypat
     # steady drilling is an exact fixed point: below the limit round-off stays round-off,
     # above it the bit's first-order link grows it to the size of the feed (the switches
     # then cap it) within 1 s
-    import cpd_sweep.model.point as point
+    from cpd_sweep.model import point
     p = paper(bit_model="massless")
     limit = stability_limit(p, build_chain(p))
     with pytest.raises(ValueError, match="above the RK4 stability limit"):
@@ -271,4 +277,16 @@ def test_the_step_limit_is_where_rk4_on_the_massless_bit_goes_unstable(monkeypat
     for factor in (0.95, 1.05):
         r = run(p, 1.0, dt=factor * limit, stride=1)
         growth.append(np.abs(trace(r, "bit_axial_velocity") - p.feed_velocity).max())
-    assert growth[0] < 1e-9 < 1e-6 < growth[1], growth
+    assert growth[0] < 1e-9 and growth[1] > 1e-6, growth
+
+
+def test_a_restart_of_the_massless_bit_is_the_long_run_bit_for_bit():
+    # the solved speeds live in the state's slots (the last step's, read for the bit's
+    # acceleration): continued from a saved state in stick-slip, the run is the one long run
+    p = paper(bit_model="massless", initial_state="rest")
+    whole = run(p, 3.0)
+    first = run(p, 1.5)
+    rest = run_point(p.replace(initial_state="file"), Solver(dt=1e-4, t_end=3.0),
+                     Output(stride=10), first.final_state)
+    np.testing.assert_array_equal(rest.final_state.y, whole.final_state.y)
+    np.testing.assert_array_equal(rest.traces[:, -1], whole.traces[:, -1])
