@@ -27,7 +27,7 @@ from cpd_sweep.model.plan import plan_point
 from cpd_sweep.model.point import history_span
 from cpd_sweep.model.stability import remember_limits
 from cpd_sweep.sweep.grid import Axis, Grid, groups
-from cpd_sweep.sweep.journal import PointRecord, PointStatus
+from cpd_sweep.sweep.records import PointRecord, PointStatus
 from cpd_sweep.sweep.tasks import _nan_summary, _point_record, single_threaded_blas
 
 KEYS = ("axis", "direction")

@@ -20,7 +20,8 @@ from cpd_sweep.lock import output_lock
 from cpd_sweep.model.dataset import git_commit
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.sweep import store
-from cpd_sweep.sweep.journal import Journal, PointStatus, check_resumable, journal_path
+from cpd_sweep.sweep.journal import Journal, check_resumable, journal_path
+from cpd_sweep.sweep.records import PointStatus
 from cpd_sweep.sweep.continuation import line_segments, run_segment, segment_size
 from cpd_sweep.sweep.extend import prior_points, provenance, stored_points
 from cpd_sweep.sweep.preflight import check_sweep

@@ -23,7 +23,7 @@ import numpy as np
 
 from cpd_sweep.io import open_results, results_format
 from cpd_sweep.model.metrics import SUMMARY_NAMES
-from cpd_sweep.sweep.journal import PointRecord, PointStatus
+from cpd_sweep.sweep.records import PointRecord, PointStatus
 
 KEY = "--extend"
 

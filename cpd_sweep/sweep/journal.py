@@ -11,74 +11,25 @@ is the only writer; it flushes every record to the OS at once (so a killed *proc
 nothing written) and fsyncs at least every :data:`SYNC_INTERVAL` seconds (for a lost machine).
 
 Records: ``H`` the header (what must match to resume: the sweep file's sha256, grid and output
-sizes), ``E`` a history line, ``P`` one grid point (JSON metadata, then the float64 summary,
-float64 time row and float32 traces, and the final state if kept (``sweep.states``), as raw
-little-endian bytes).
+sizes), ``E`` a history line, ``P`` one grid point (its bytes: :mod:`cpd_sweep.sweep.records`).
 """
 from __future__ import annotations
 
-import enum
 import json
 import os
 import struct
 import time
 import zlib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-import numpy as np
-
 from cpd_sweep.io import is_no_space, no_space
-from cpd_sweep.model.solver import Status
-from cpd_sweep.model.state import State
-from cpd_sweep.sweep.states import decode_state, encode_state
+from cpd_sweep.sweep.records import decode_point, encode_point
 
 MAGIC = b"CPJ1"
 FRAME = struct.Struct("<4scII")  # magic, kind (H header, E event, P point), length, crc32
 
 SYNC_INTERVAL = 1.0  # s between fsyncs of the journal
-
-
-class PointStatus(enum.IntEnum):
-    """Outcome of one grid point; 0 and 1 are the kernel's :class:`cpd_sweep.model.solver.Status`."""
-
-    ok = int(Status.ok)  # the kernel's codes, so they can never drift apart
-    non_finite = int(Status.non_finite)
-    failed = 2    # run_point raised (e.g. dt above this point's stability limit)
-    pending = 3   # not computed yet (only in partial files, see read_partial)
-
-
-STATUS_ATTRS = {
-    "long_name": "grid point status",
-    "flag_values": np.array([s.value for s in PointStatus], dtype=np.int8),
-    "flag_meanings": " ".join(s.name for s in PointStatus),
-}
-
-
-@dataclass
-class PointRecord:
-    """What a worker returns for one grid point (small: summaries and decimated traces).
-
-    index : flat C-order grid index; status : PointStatus value; message : str ("" when ok)
-    summary : float64 (len(SUMMARY_NAMES),); time : float64 (n_time,) [s] or None;
-    traces : float32 (n_traces, n_time) or None; dt [s]; n_steps; n_nodes;
-    history_out_of_range : count of clamped delay look-ups; elapsed : wall time in run_point [s]
-    state : the point's final ``state.State`` (``output.save_state``, points that ended ok)
-    """
-
-    index: int
-    status: int
-    message: str
-    summary: np.ndarray
-    time: np.ndarray | None = None
-    traces: np.ndarray | None = None
-    dt: float = float("nan")
-    n_steps: int = 0
-    n_nodes: int = 0
-    history_out_of_range: int = 0
-    elapsed: float = 0.0
-    state: State | None = None
 
 
 def journal_path(out: str | Path) -> Path:
@@ -89,42 +40,6 @@ def journal_path(out: str | Path) -> Path:
 
 def _frame(kind: bytes, payload: bytes) -> bytes:
     return FRAME.pack(MAGIC, kind, len(payload), zlib.crc32(payload)) + payload
-
-
-def _encode_point(r: PointRecord) -> bytes:
-    n_time = 0 if r.time is None else r.time.size
-    n_tr = 0 if r.traces is None else r.traces.shape[0]
-    state_meta, state_bytes = encode_state(r.state)
-    meta = json.dumps(dict(index=r.index, status=r.status, message=r.message, dt=r.dt,
-                           n_steps=r.n_steps, n_nodes=r.n_nodes, elapsed=r.elapsed,
-                           history_out_of_range=r.history_out_of_range,
-                           n_summary=r.summary.size, n_time=n_time, n_traces=n_tr,
-                           state=state_meta)).encode()
-    parts = [struct.pack("<I", len(meta)), meta, np.ascontiguousarray(r.summary, "<f8").tobytes()]
-    if n_time:
-        parts.append(np.ascontiguousarray(r.time, "<f8").tobytes())
-        parts.append(np.ascontiguousarray(r.traces, "<f4").tobytes())
-    parts.append(state_bytes)
-    return b"".join(parts)
-
-
-def _decode_point(payload: bytes) -> PointRecord:
-    (n_meta,) = struct.unpack_from("<I", payload)
-    meta = json.loads(payload[4:4 + n_meta])
-    off = 4 + n_meta
-    summary = np.frombuffer(payload, "<f8", meta["n_summary"], off).copy()
-    off += 8 * meta["n_summary"]
-    t = traces = None
-    if meta["n_time"]:
-        t = np.frombuffer(payload, "<f8", meta["n_time"], off).copy()
-        off += 8 * meta["n_time"]
-        traces = np.frombuffer(payload, "<f4", meta["n_time"] * meta["n_traces"], off)
-        traces = traces.reshape(meta["n_traces"], meta["n_time"]).copy()
-        off += 4 * meta["n_time"] * meta["n_traces"]
-    return PointRecord(meta["index"], meta["status"], meta["message"], summary, t, traces,
-                       meta["dt"], meta["n_steps"], meta["n_nodes"],
-                       meta["history_out_of_range"], meta["elapsed"],
-                       decode_state(meta.get("state"), payload, off))
 
 
 class JournalContents(NamedTuple):
@@ -182,7 +97,7 @@ def read_journal(path: str | Path) -> JournalContents:
             elif kind == b"E":
                 events.append(json.loads(payload))
             elif kind == b"P":
-                rec = _decode_point(payload)
+                rec = decode_point(payload)
                 points.setdefault(rec.index, rec)
             else:
                 skipped += 1
@@ -275,7 +190,7 @@ class Journal:
         for r in records:
             if r.index in self.points:
                 continue
-            self._write(_frame(b"P", _encode_point(r)))
+            self._write(_frame(b"P", encode_point(r)))
             self.points[r.index] = r
             self.computed += computed
 

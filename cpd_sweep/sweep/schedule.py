@@ -3,7 +3,7 @@
 Chunk sizes, the stability limits solved once in the driver, the scheduler client (a local
 scheduler, a LocalCluster, or an address), and the fan-out. Tasks take small inputs:
 ``(index, parameter overrides)`` pairs, the preset name and the ``Solver`` / ``Output``
-dataclasses, and return :class:`~cpd_sweep.sweep.journal.PointRecord` lists. Finished chunks
+dataclasses, and return :class:`~cpd_sweep.sweep.records.PointRecord` lists. Finished chunks
 reach the driver, the only writer, as they complete: for the local schedulers (synchronous,
 threads, processes) through a dask callback that runs in the driver's thread, for
 ``distributed`` through ``as_completed``. Also the progress line.
@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.stability import known_limits
 from cpd_sweep.sweep.grid import cost_groups, point_costs
-from cpd_sweep.sweep.journal import PointRecord, PointStatus
+from cpd_sweep.sweep.records import PointRecord, PointStatus
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_address
 from cpd_sweep.sweep.tasks import _nan_summary, run_chunk
 

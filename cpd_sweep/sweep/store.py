@@ -24,14 +24,8 @@ from cpd_sweep.model.regime import regime_variables
 from cpd_sweep.sweep.grid import field_of
 from cpd_sweep.sweep.provenance import parameter_variables, sweep_attrs
 from cpd_sweep.sweep.states import state_data
-from cpd_sweep.sweep.journal import (
-    STATUS_ATTRS,
-    Journal,
-    PointRecord,
-    PointStatus,
-    journal_path,
-    read_journal,
-)
+from cpd_sweep.sweep.journal import Journal, journal_path, read_journal
+from cpd_sweep.sweep.records import STATUS_ATTRS, PointRecord, PointStatus
 
 __all__ = ["build_dataset", "header_for", "read_partial", "results_writer", "write_results",
            # the journal's names, so that one import serves the results-file API

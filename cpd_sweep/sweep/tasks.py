@@ -22,7 +22,7 @@ from cpd_sweep.model.point import run_point
 from cpd_sweep.model.root_dataset import ROOT_NAMES, leading_root
 from cpd_sweep.model.solver import Output, Solver, Status
 from cpd_sweep.model.stability import remember_limits
-from cpd_sweep.sweep.journal import PointRecord, PointStatus
+from cpd_sweep.sweep.records import PointRecord, PointStatus
 
 
 class _SingleThreadedBlas(contextlib.ContextDecorator):

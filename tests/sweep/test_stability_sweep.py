@@ -8,7 +8,8 @@ import xarray as xr
 from cpd_sweep import stability_roots
 from cpd_sweep.config import merged_params
 from cpd_sweep.sweep.engine import execute
-from cpd_sweep.sweep.journal import Journal, PointStatus, journal_path
+from cpd_sweep.sweep.journal import Journal, journal_path
+from cpd_sweep.sweep.records import PointStatus
 from cpd_sweep.sweep.store import header_for
 from cpd_sweep.sweep.sweepfile import parse_sweep
 from cpd_sweep.sweep.tasks import root_chunk
