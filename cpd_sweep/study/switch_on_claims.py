@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cpd_sweep.study.claims import _sticks, _stick_text
+from cpd_sweep.study.claim_checks import stick_text, sticks
 from cpd_sweep.study.verdicts import FA, FT, VACUOUS, Claim, check, point
 
 SECTION = "switch-on"
@@ -21,11 +21,11 @@ def _cure_at_the_paper_loads(ds):
     without impact does not stick by the end."""
     none = point(ds, **{FA: 0.0, FT: 0.0})
     cpd = point(ds, **{FA: PAPER_FA, FT: PAPER_FT})
-    ours = f"without impact: {_stick_text(none)}; CPD: {_stick_text(cpd)}, S1 " \
+    ours = f"without impact: {stick_text(none)}; CPD: {stick_text(cpd)}, S1 " \
            f"{float(cpd['S1']):.3g}"
-    if not _sticks(none):
+    if not sticks(none):
         return ours, VACUOUS
-    return ours, not _sticks(cpd)
+    return ours, not sticks(cpd)
 
 
 def _grid_cures(ds):
@@ -33,7 +33,7 @@ def _grid_cures(ds):
     the stick-slip: reproduced if all do, partly if some, not if none."""
     fa, ft = ds[FA], ds[FT]
     grid = ds.where((fa <= 10e3) & (ft <= 1e3) & ((fa > 0) | (ft > 0)), drop=True)
-    sticking = [bool(_sticks(grid.sel({FA: a, FT: t})))
+    sticking = [bool(sticks(grid.sel({FA: a, FT: t})))
                 for a in grid[FA].values for t in grid[FT].values
                 if np.isfinite(float(grid["stick_fraction"].sel({FA: a, FT: t})))]
     n, stuck = len(sticking), sum(sticking)
@@ -45,7 +45,7 @@ def _grid_cures(ds):
 def _continuation_cures(ds):
     """Along Fa at Ft = 1 kN m, up and down from the stick-slip: no stick for Fa >= 5 kN."""
     big = ds.where(ds[FA] >= PAPER_FA, drop=True)
-    sticking = [bool(_sticks(big.sel({FA: a, "direction": d})))
+    sticking = [bool(sticks(big.sel({FA: a, "direction": d})))
                 for a in big[FA].values for d in big["direction"].values]
     n, stuck = len(sticking), sum(sticking)
     s1 = ds["S1"]
