@@ -20,7 +20,6 @@ receptance ``G(s) = [(s^2 M + s C + K)^-1]_bb`` of each, the characteristic func
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import threading
 from dataclasses import dataclass
@@ -29,9 +28,11 @@ import numpy as np
 
 from cpd_sweep.model.chain import build_chain
 from cpd_sweep.model.initial import steady_loads
+from cpd_sweep.model.stability import remembered
 
 _POLE_CACHE: dict[bytes, tuple] = {}
 _POLE_LOCK = threading.Lock()
+_POLE_CACHE_SIZE = 64  # chains remembered before the memo is cleared
 IMPACT_KEYS = ("axial_impact_amplitude", "torsional_impact_amplitude")
 # every parameter check_steady reads (a sweep checks each combination of the axes setting them)
 STEADY_KEYS = IMPACT_KEYS + ("static_friction", "static_friction_speed", "rotary_speed",
@@ -122,20 +123,15 @@ class Channel:
         process by chain (the points of a map mostly share their string)."""
         arrays = (self.inertia, self.stiffness, self.damping, self.node_drag(),
                   np.array([self.top_stiffness, self.top_damping]))
-        key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in arrays)
-                           + str(self.n_nodes).encode()).digest()
-        with _POLE_LOCK:
-            found = _POLE_CACHE.get(key)
-        if found is None:
-            n = self.n_nodes
-            lam, vec = np.linalg.eig(self.first_order())
-            left = np.linalg.solve(vec, np.eye(2 * n)[:, 2 * n - 1]) / self.inertia[-1]
-            found = (lam, vec[n - 1, :] * left)
-            with _POLE_LOCK:
-                if len(_POLE_CACHE) >= 64:
-                    _POLE_CACHE.clear()
-                _POLE_CACHE[key] = found
-        return found
+        return remembered(_POLE_CACHE, _POLE_LOCK, _POLE_CACHE_SIZE, arrays, self._solve_poles)
+
+    def _solve_poles(self, *_arrays):
+        """:meth:`poles` solved (the eigenproblem of :meth:`first_order`); the arguments are
+        the memo's key only."""
+        n = self.n_nodes
+        lam, vec = np.linalg.eig(self.first_order())
+        left = np.linalg.solve(vec, np.eye(2 * n)[:, 2 * n - 1]) / self.inertia[-1]
+        return lam, vec[n - 1, :] * left
 
 
 @dataclass(frozen=True)
