@@ -33,6 +33,22 @@ RESERVED = set(SUMMARY_NAMES) | set(TRACE_NAMES) | set(FIELDS) | {
     "regime", "backward_rotation", "bit_bounce"}
 
 
+def is_free_name(name: str) -> bool:
+    """A plain name (a Python identifier) that is no variable of the results file: what a
+    label or sampled axis, or a user summary, may be called."""
+    return bool(re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name)) and name not in RESERVED
+
+
+def check_axis_name(name: str, where: str, kind: str, example: str, instead: str) -> None:
+    """ValueError at ``where`` unless ``name`` may name a ``kind`` axis (label, sampled):
+    not a parameter (``instead`` says what to write then) and :func:`is_free_name`."""
+    if field_of(name) is not None:
+        raise ValueError(f"{where}: {name!r} is a parameter; {instead}")
+    if not is_free_name(name):
+        raise ValueError(f"{where}: a {kind} axis needs a plain name that is not a parameter "
+                         f"or output variable (e.g. {example})")
+
+
 def _values(spec, where: str, max_points: int = MAX_POINTS) -> list:
     """An axis's values: a list, or a ``{start, stop, num}`` table (inclusive linspace) of at
     most ``max_points`` values (checked before anything is allocated)."""
@@ -67,19 +83,17 @@ def _checked(name: str, values: list, where: str) -> list:
 
 def _parse_axis(name: str, spec, where: str, max_points: int) -> Axis:
     if isinstance(spec, dict) and "sample" in spec:  # random or Latin-hypercube draws
-        coord, sets = parse_sampled(name, spec, where, max_points, field_of, RESERVED)
+        check_axis_name(name, where, "sampled", "draw", "name a sampled axis freely (e.g. draw) "
+                        "and give the parameters inside it")
+        coord, sets = parse_sampled(name, spec, where, max_points, field_of)
         return Axis(name, coord, sets, "sample")
     shorthand = not isinstance(spec, dict)  # `name = [...]`: errors name `axes.<name>`
     if shorthand:
         spec = {"values": spec}
     labelled = "labels" in spec
     if labelled:
-        if field_of(name) is not None:
-            raise ValueError(f"{where}: {name!r} is a parameter; a parameter axis takes "
-                             "values = [...] or {start, stop, num}, not labels")
-        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in RESERVED:
-            raise ValueError(f"{where}: a label axis needs a plain name that is not a "
-                             "parameter or output variable (e.g. mode)")
+        check_axis_name(name, where, "label", "mode", "a parameter axis takes values = [...] "
+                        "or {start, stop, num}, not labels")
         for k in ("values", "tie") + RANGE_KEYS:
             if k in spec:
                 raise ValueError(f"{where}.{k}: a label axis takes labels and zipped "

@@ -20,7 +20,6 @@ drew other numbers from the same seed.
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 
@@ -75,15 +74,10 @@ def _draw(key: str, spec, where: str, field) -> tuple[float, float, str]:
     return low, high, scale
 
 
-def parse_sampled(name: str, spec: dict, where: str, max_points: int, field_of, reserved):
-    """``(coordinate values, {parameter: values})`` of a sampled axis table (see the module
-    docstring); ValueError naming the key."""
-    if field_of(name) is not None:
-        raise ValueError(f"{where}: {name!r} is a parameter; name a sampled axis freely (e.g. "
-                         "draw) and give the parameters inside it")
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in reserved:
-        raise ValueError(f"{where}: a sampled axis needs a plain name that is not a parameter "
-                         "or output variable (e.g. draw)")
+def parse_sampled(name: str, spec: dict, where: str, max_points: int, field_of):
+    """``(coordinate values, {parameter: values})`` of the sampled axis table ``spec`` named
+    ``name`` (see the module docstring; the name is checked by ``axes.check_axis_name``);
+    ValueError naming the key."""
     sampler = spec["sample"]
     if sampler not in SAMPLERS:
         raise ValueError(f"{where}.sample = {sampler!r}: must be one of "

@@ -11,13 +11,12 @@ exception in it fails the sweep's write with the summary's name and the point, n
 """
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from cpd_sweep.sweep.axes import RESERVED
+from cpd_sweep.sweep.axes import is_free_name
 
 
 @dataclass(frozen=True)
@@ -44,8 +43,7 @@ def check_summaries(summaries, output: dict) -> tuple:
         where = f"summaries[{i}]"
         if not isinstance(s, UserSummary):
             raise ValueError(f"{where} = {s!r}: must be a UserSummary(name, function, units)")
-        if (not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", s.name) or s.name in RESERVED
-                or s.name in names):
+        if not is_free_name(s.name) or s.name in names:
             raise ValueError(f"{where}.name = {s.name!r}: needs a plain name that is not a "
                              "variable of the results (summaries, traces, parameters) nor "
                              "repeated")
