@@ -99,6 +99,19 @@ def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
     return ds
 
 
+def rop_gain(rop: np.ndarray, ds: xr.Dataset, dims: tuple, reference: dict) -> tuple:
+    """The ``rop_gain`` variable ``(dims, values, attrs)``: the rate of penetration ``rop``
+    [m/s] (over the grid, NaN where not known) over that of the point with the ``reference``
+    coordinates and the same other coordinates, minus 1 [1]; ``ds`` gives the axes'
+    coordinates."""
+    rop = xr.DataArray(rop, coords={d: ds[d] for d in dims}, dims=dims)
+    gain = (rop / rop.sel(reference) - 1.0).transpose(*dims)
+    ref = ", ".join(f"{k} = {v!r}" for k, v in reference.items())
+    return dims, gain.values, {
+        "units": "1", "long_name": f"rate of penetration over that of the point with "
+                                   f"{ref} (same other coordinates), minus 1"}
+
+
 def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
     """The results file's Dataset from finished points (grid index -> PointRecord).
 
@@ -170,13 +183,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         coords["time"] = ("time", time_axis, TIME_ATTRS)
     ds = xr.Dataset(data, coords=coords)
     if out.reference:
-        rop = xr.DataArray(by_name["rop"].reshape(shape), coords={d: ds[d] for d in dims},
-                           dims=dims)
-        gain = (rop / rop.sel(out.reference) - 1.0).transpose(*dims)
-        ref = ", ".join(f"{k} = {v!r}" for k, v in out.reference.items())
-        ds["rop_gain"] = (dims, gain.values, {
-            "units": "1", "long_name": f"rate of penetration over that of the point with "
-                                       f"{ref} (same other coordinates), minus 1"})
+        ds["rop_gain"] = rop_gain(by_name["rop"].reshape(shape), ds, dims, out.reference)
     counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
     ds.attrs.update(provenance_attrs())
     ds.attrs.update({
@@ -233,8 +240,12 @@ def results_writer(out: str | Path, sweep):
     ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store."""
     out = Path(out)
     if results_format(out) == "zarr":
+        from cpd_sweep.sweep.summaries import add_summaries
         from cpd_sweep.sweep.zarrstore import LiveStore
-        return LiveStore(out, partial(build_dataset, sweep), sweep.grid.dims, sweep.grid.shape)
+        return LiveStore(out, partial(build_dataset, sweep), sweep.grid.dims, sweep.grid.shape,
+                         reference=sweep.output.reference,
+                         summarise=partial(add_summaries, sweep=sweep) if sweep.summaries
+                         else None)
     return FileWriter(out)
 
 

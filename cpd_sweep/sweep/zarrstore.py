@@ -6,8 +6,12 @@ pending`` where the journal holds no point yet. As tasks return, their points ar
 into the store's region (:func:`write_region`) by one background thread, so the
 driver never waits on the disk and a plain ``xr.open_zarr`` shows the finished points while
 the sweep runs. Points that arrive while a write is under way are written together by the
-next one. At the end the whole final Dataset is written over the store (``rop_gain``, which
-needs its reference point, and the counts and history in the attributes).
+next one. ``rop_gain`` is written with them wherever a point and its reference point are
+both done (NaN until then; for points done before their reference point, just after the
+reference point's status), and the user summaries (Python API) of the batch's points. At the
+end the whole final Dataset is written over the store (the counts and history in the
+attributes, and the saved final states: their widths are the widest state of the points that
+ended with one, known only then, so the ``state_*`` variables appear at the end only).
 
 Crash safety: zarr's local store writes each chunk to a temporary file and renames it over
 the old one, so a chunk on disk is always whole; the status is written after every other
@@ -27,6 +31,7 @@ import numpy as np
 import xarray as xr
 
 from cpd_sweep.io import write_zarr
+from cpd_sweep.model.metrics import SUMMARY_NAMES
 
 
 @contextmanager
@@ -113,7 +118,8 @@ def set_attrs(out: Path, attrs: dict) -> None:
         zarr.consolidate_metadata(out)
 
 
-LIVE_SKIP = ("rop_gain",)  # needs its reference point: NaN until the final write
+LIVE_SKIP = ("rop_gain",)  # not from a batch alone: from every point done (LiveStore._gain)
+ROP = SUMMARY_NAMES.index("rop")
 
 
 def _shapes(ds: xr.Dataset) -> dict:
@@ -125,15 +131,24 @@ class LiveStore:
     return), then :meth:`finish` with the final Dataset, or :meth:`close` on failure.
 
     ``build(points, history)`` makes the Dataset of the whole grid from the finished points
-    (``store.build_dataset`` bound to the sweep). The writer keeps the allocated Dataset in
-    memory and copies each batch's points into it (built from the batch alone, so a write
-    costs O(grid) in numpy, not a Python loop over every finished point), then writes the
-    batch's bounding box. Not written while running: :data:`LIVE_SKIP` (it needs its
-    reference point) and variables whose shape is not the allocation's (the saved states'
-    sizes grow with the points); the final write brings them."""
+    (``store.build_dataset`` bound to the sweep); ``summarise(ds)`` adds the user summaries
+    (``summaries.add_summaries`` bound to it; None without any); ``reference``: the
+    ``output.reference`` point of ``rop_gain`` (None without it). The writer keeps the
+    allocated Dataset in memory and copies each batch's points into it (built and summarised
+    from the batch alone, so a write costs O(grid) in numpy, not a Python loop over every
+    finished point), then writes the batch's bounding box with ``rop_gain`` (from every
+    point done), and after the status ``rop_gain`` whole when it changed outside the box (the
+    batch brought the reference point of points done before). A user
+    summary that raises is left NaN for that batch (the final write raises it, naming the
+    summary and the point, as for NetCDF). Not written while running: variables whose shape is
+    not the allocation's (the saved states' sizes grow with the points); the final write
+    brings them."""
 
-    def __init__(self, out: str | Path, build, dims: tuple, shape: tuple):
+    def __init__(self, out: str | Path, build, dims: tuple, shape: tuple, *,
+                 reference: dict | None = None, summarise=None):
         self.out, self.build, self.dims, self.shape = Path(out), build, dims, shape
+        self.reference, self.summarise = reference, summarise
+        self._rop = np.full(int(np.prod(shape)), np.nan)  # m/s: of every point done
         self.full, self.queue, self.error = None, [], None
         # per live write (points, seconds, perf_counter at its end), and when the first
         # points were queued: for benchmarks/bench_store.py
@@ -147,7 +162,8 @@ class LiveStore:
     def begin(self, points: dict, history: str) -> None:
         """Allocate the store from the points already on disk (the journal's) and start the
         writer thread."""
-        self.full = self.build(dict(points), history)
+        self.full = self._summarised(self.build(dict(points), history))
+        self._keep_rop(points.values())
         write_zarr(self.full, self.out)
         self._allocated = _shapes(self.full)
         self._thread = threading.Thread(target=self._run, name="zarr-writer", daemon=True)
@@ -181,8 +197,39 @@ class LiveStore:
             t1 = time.perf_counter()
             self.writes.append((len(batch), t1 - t0, t1))
 
+    def _summarised(self, ds: xr.Dataset) -> xr.Dataset:
+        """``ds`` with the user summaries of its ok points; those after one that raises are
+        missing from it (not written live: left to the final write, which raises)."""
+        if self.summarise is not None:
+            try:
+                return self.summarise(ds)
+            except ValueError:  # add_summaries names the summary and the point
+                pass
+        return ds
+
+    def _keep_rop(self, records) -> None:
+        for r in records:
+            if r.summary.size > ROP:
+                self._rop[r.index] = r.summary[ROP]
+
+    def _gain(self, region: tuple) -> bool | None:
+        """Update ``rop_gain`` of the allocated Dataset from every point done so far (as
+        ``store.rop_gain`` computes it at the end): None if the sweep has none, else whether
+        it changed outside the index ``region`` (a reference point arrived after points that
+        refer to it)."""
+        if self.reference is None or "rop_gain" not in self.full:
+            return None
+        from cpd_sweep.sweep.store import rop_gain
+        new = rop_gain(self._rop.reshape(self.shape), self.full, self.dims, self.reference)[1]
+        old = self.full["rop_gain"].values
+        changed = ~((new == old) | (np.isnan(new) & np.isnan(old)))
+        changed[region] = False
+        old[...] = new
+        return bool(changed.any())
+
     def _write(self, batch) -> None:
-        part = self.build({r.index: r for r in batch}, "")
+        part = self._summarised(self.build({r.index: r for r in batch}, ""))
+        self._keep_rop(batch)
         flat = np.array([r.index for r in batch])
         size = int(np.prod(self.shape))
         shapes = _shapes(part)
@@ -193,7 +240,12 @@ class LiveStore:
             mine[flat] = part[n].values.reshape(size, -1)[flat]
         idx = np.unravel_index(flat, self.shape)
         region = {d: slice(int(i.min()), int(i.max()) + 1) for d, i in zip(self.dims, idx)}
+        elsewhere = self._gain(tuple(region[d] for d in self.dims))
+        if elsewhere is not None:  # with the region's data, before its status
+            keep.append("rop_gain")
         write_region(self._arrays, self.full[keep], region)
+        if elsewhere:  # earlier points whose reference point is in this batch
+            put(self._arrays, self.full, ["rop_gain"], ...)
 
     def _join(self) -> None:
         with self._cond:
