@@ -80,12 +80,23 @@ def results_format(path: str | Path, key: str = "-o") -> str:
     return RESULT_SUFFIXES[suffix]
 
 
-def open_results(path: str | Path) -> xr.Dataset:
-    """Load a results file or zarr store (by its suffix) into memory, ``time`` in seconds
-    since the start of the run also where the file stores it in calendar form
-    (:mod:`cpd_sweep.calendar_time`)."""
-    engine = "zarr" if results_format(path) == "zarr" else None
-    return from_calendar(xr.load_dataset(path, engine=engine, decode_times=False))
+def open_results(path: str | Path, *, lazy: bool = False) -> xr.Dataset:
+    """A results file (NetCDF) or zarr store (a ``.zarr`` suffix, or a folder), loaded into
+    memory; ``lazy``: opened only, its arrays read when used (close it, e.g. ``with
+    open_results(path, lazy=True) as ds``). ``time`` in seconds since the start of the run
+    also where the file stores it in calendar form (:mod:`cpd_sweep.calendar_time`); strings
+    as fixed-width ``str`` arrays from either. A store still being written shows the points
+    done so far (``status = pending`` elsewhere)."""
+    path = Path(path)
+    opener = xr.open_dataset if lazy else xr.load_dataset
+    if path.suffix.lower() != ".zarr" and not path.is_dir():
+        return from_calendar(opener(path, decode_times=False))
+    ds = opener(path, engine="zarr", decode_times=False)
+    # zarr gives strings back as numpy's StringDType: as fixed-width str, as NetCDF does
+    text = {n: v.astype(object).astype(str) for n, v in ds.variables.items()
+            if v.dtype.kind == "T"}
+    return from_calendar(ds.assign_coords({n: v for n, v in text.items() if n in ds.coords})
+                         .assign({n: v for n, v in text.items() if n not in ds.coords}))
 
 
 def clear_temporaries(out: str | Path) -> None:

@@ -6,8 +6,8 @@ from pathlib import Path
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("compare", help="the paper's claims against results/figNN.nc "
-                                       "(docs/validation.md)")
+    p = sub.add_parser("compare", help="the paper's claims against results/figNN.nc (or "
+                                       "figNN.zarr) (docs/validation.md)")
     p.add_argument("folder", type=Path, nargs="?", default=Path("results"),
                    help="folder of the figure studies' results (default: results/)")
     p.add_argument("-o", "--output", type=Path, default=None,

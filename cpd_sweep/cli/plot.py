@@ -7,7 +7,8 @@ from pathlib import Path
 
 def add_parser(sub) -> None:
     p = sub.add_parser("plot", help="plot a result file to PNG (needs matplotlib: the plot extra)")
-    p.add_argument("file", type=Path, help="NetCDF result file of a case or a sweep")
+    p.add_argument("file", type=Path, help="result file of a case or a sweep (NetCDF, or a "
+                                           ".zarr store, also while its sweep runs)")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="PNG path, or a directory for DIR/<result stem>.png (default: the result "
                         "file with .png)")

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from cpd_sweep import io
 from cpd_sweep.study.claims import CLAIMS as PAPER_CLAIMS
 from cpd_sweep.study.switch_on_claims import SECTION as SWITCH_ON, SWITCH_ON_CLAIMS
 from cpd_sweep.study.verdicts import (
@@ -149,14 +150,24 @@ def check_study(ds: xr.Dataset, study: str, path: str | Path = "",
 
 
 def open_results(path: str | Path) -> xr.Dataset:
-    """A results file read whole into memory; ValueError naming the path if it cannot be
-    read (truncated, damaged, not NetCDF)."""
+    """A results file or zarr store read whole into memory (:func:`cpd_sweep.io.open_results`);
+    ValueError naming the path if it cannot be read (truncated, damaged, not NetCDF or
+    zarr)."""
     try:
-        with xr.open_dataset(path) as ds:
-            return ds.load()
+        return io.open_results(path)
     except (OSError, RuntimeError, ValueError, KeyError) as exc:
-        raise ValueError(f"{path}: cannot be read as a NetCDF results file (truncated or "
+        kind = "zarr results store" if Path(path).suffix.lower() == ".zarr" else \
+            "NetCDF results file"
+        raise ValueError(f"{path}: cannot be read as a {kind} (truncated or "
                          f"damaged? {type(exc).__name__}: {exc})") from None
+
+
+def results_path(folder: str | Path, study: str) -> Path:
+    """The results of ``study`` in ``folder``: ``<study>.nc``, else the zarr store
+    ``<study>.zarr`` if only that exists (the path of the former when neither does)."""
+    nc = Path(folder) / f"{study}.nc"
+    store = nc.with_suffix(".zarr")
+    return store if store.exists() and not nc.exists() else nc
 
 
 def setting(ds: xr.Dataset) -> str:
@@ -170,10 +181,11 @@ def setting(ds: xr.Dataset) -> str:
 
 def _study_rows(folder: Path, study: str, shipped: bool = True,
                 preset: str | None = None) -> tuple[list[Row], str]:
-    """The study's rows from ``folder/<study>.nc`` and its setting; ``shipped``: the file must
-    be the shipped sweep (:func:`check_study`, on ``preset`` if given), else only a sweep of
-    that name (a variant at another dt or window)."""
-    path = Path(folder) / f"{study}.nc"
+    """The study's rows from ``folder/<study>.nc`` (or ``.zarr``, :func:`results_path`) and its
+    setting; ``shipped``: the file must be the shipped sweep (:func:`check_study`, on
+    ``preset`` if given), else only a sweep of that name (a variant at another dt or
+    window)."""
+    path = results_path(folder, study)
     if not path.exists():
         return [Row(c, "-", NOT_RUN) for c in CLAIMS if c.study == study], ""
     ds = open_results(path)
@@ -187,7 +199,8 @@ def _study_rows(folder: Path, study: str, shipped: bool = True,
 
 def report(results_dir: str | Path = "results", others: tuple = (),
            preset: str | None = None) -> list[Row]:
-    """Every claim, evaluated on ``results_dir/<study>.nc`` where that file exists; with
+    """Every claim, evaluated on ``results_dir/<study>.nc`` (or ``<study>.zarr``) where that
+    file exists; with
     ``others``, folders of the same studies at other settings (dt/2, an earlier window), each
     row also carries their verdicts for :attr:`Row.robust`; with ``preset``, the results are
     the shipped sweeps run on that preset instead of their own. Raises ValueError naming the

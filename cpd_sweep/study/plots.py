@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from cpd_sweep.io import open_results
 from cpd_sweep.model.grading import load_table
 from cpd_sweep.study.figure_style import (BAND_NOTE, FAILED_LABEL, FAILED_STYLE, LINESTYLES,
                                           MARKERS,
@@ -128,7 +129,7 @@ def plot_file(path: str | Path, out: str | Path | None = None, window="analysis"
     Returns the path written."""
     path = Path(path)
     out = output_path(path, out)
-    with xr.open_dataset(path) as ds:
+    with open_results(path, lazy=True) as ds:
         has_traces = any(n in ds and "time" in ds[n].dims for n in TRACE_PANELS)
         if has_traces:
             start, end = time_window(ds, window)

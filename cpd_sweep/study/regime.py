@@ -21,6 +21,7 @@ import tomllib
 import numpy as np
 import xarray as xr
 
+from cpd_sweep.io import open_results
 from cpd_sweep.study import ensembles
 
 STICK_THRESHOLD = 0.1  # rad s-1, the kernel's stick threshold (model/metrics.py)
@@ -230,5 +231,5 @@ def report(ds: xr.Dataset, start_dim: str = "start", t_on: float | None = None) 
 
 if __name__ == "__main__":  # python -m cpd_sweep.study.regime RESULT.nc [T_ON]
     import sys
-    with xr.open_dataset(sys.argv[1]) as result:
+    with open_results(sys.argv[1], lazy=True) as result:
         print(report(result.load(), t_on=float(sys.argv[2]) if len(sys.argv) > 2 else None))

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from cpd_sweep.io import open_results
 from cpd_sweep.study import plots
 from cpd_sweep.study.figure_style import (BAND_NOTE, figure_title, fit_labels, letter_panels,
                                           output_path, pyplot, save)
@@ -204,7 +205,7 @@ def plot_any(path: str | Path, out: str | Path | None = None, window="analysis")
     ``<stem>_switch_on.png``; any other file goes to
     ``plots.plot_file``. Returns the paths written."""
     path = Path(path)
-    with xr.open_dataset(path) as ds:
+    with open_results(path, lazy=True) as ds:
         if ds.attrs.get("analysis") == "stability":  # a stability sweep: the stability map
             from cpd_sweep.study.stability_map import plot_stability_map
             if ds["growth_rate"].ndim != 2:
