@@ -54,6 +54,8 @@ def test_a_random_axis_draws_uniformly_from_the_seeded_generator():
     ("low = 50e6", "low = -1.0", "axes.draw.intrinsic_specific_energy.low = -1.0: out of range"),
     ("wear_flat_length =", "wear_flat_lenght =", "axes.draw.wear_flat_lenght: unknown key"),
     ("[axes.draw]", "[axes.bit_radius]", "axes.bit_radius: 'bit_radius' is a parameter"),
+    ("[axes.draw]", "[axes.status]", "axes.status: a sampled axis needs a plain name that is "
+                                     "not a parameter or output variable (e.g. draw)"),
 ])
 def test_bad_sampled_axes_name_the_key(old, new, start):
     with pytest.raises(ValueError) as err:
