@@ -137,6 +137,52 @@ def _umask() -> int:
     return mask
 
 
+def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
+    """``ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)``, the same
+    file, with every variable defined before any data is written. xarray writes each variable
+    as it defines it, so libnetcdf leaves and re-enters define mode (rewriting the file's
+    metadata) once per variable: about half of the write of a sweep's ~100 variables (most
+    of them 0-d fixed parameters; benchmarks/README.md, "Short sweeps"). Falls back to the
+    plain call for dask-backed data or an xarray without these internals."""
+    try:
+        from xarray.backends import NetCDF4DataStore
+        from xarray.backends.common import ArrayWriter
+        try:  # xarray >= 2025.x
+            from xarray.backends import writers as api
+        except ImportError:  # before: the same functions in backends.api
+            from xarray.backends import api
+        _validate_attrs, _validate_dataset_names = api._validate_attrs, \
+            api._validate_dataset_names
+        dump_to_store = api.dump_to_store
+    except (ImportError, AttributeError):
+        ArrayWriter = None
+    if ArrayWriter is None or ds.chunks:
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        return
+
+    class DefineFirst(ArrayWriter):
+        """Keeps the writes (numpy data only) until :meth:`sync`."""
+
+        def add(self, source, target, region=None):
+            self.sources.append(source)
+            self.targets.append(target)
+            self.regions.append(region)
+
+        def sync(self, compute=True, chunkmanager_store_kwargs=None):
+            for source, target, region in zip(self.sources, self.targets, self.regions):
+                target[region if region else ...] = source
+
+    _validate_dataset_names(ds)
+    _validate_attrs(ds, "netcdf4", False)
+    store = NetCDF4DataStore.open(str(path), mode="w", format="NETCDF4")
+    try:
+        writer = DefineFirst()
+        dump_to_store(ds, store, writer, encoding=encoding)
+        writer.sync()
+    finally:
+        store.close()
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
     path = Path(path)
@@ -144,8 +190,7 @@ def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> 
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4",
-                     encoding=encoding_for(ds, float32))
+        to_netcdf4(ds, tmp, encoding_for(ds, float32))
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result file is a plain file

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+import cpd_sweep.io
 from cpd_sweep.run import run_case
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,10 +52,10 @@ def test_failed_run_leaves_the_existing_file_alone(tmp_path, monkeypatch):
     case = tmp_path / "tiny.toml"
     case.write_text(TINY)
 
-    def broken(self, path, **kw):  # the writer dies half-way through the file
+    def broken(ds, path, encoding):  # the writer dies half-way through the file
         Path(path).write_bytes(b"half")
         raise OSError("disk full")
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    monkeypatch.setattr(cpd_sweep.io, "to_netcdf4", broken)  # what writes the NetCDF file
     with pytest.raises(OSError):
         run_case(case, target)
     assert target.read_bytes() == b"precious"

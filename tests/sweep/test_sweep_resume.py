@@ -93,15 +93,15 @@ def test_killed_sweep_resumes_to_the_same_file_without_recomputing(tmp_path):
 
 KILL_IN_WRITE = """
 import os, signal, sys
-import xarray as xr
+import cpd_sweep.io
 from cpd_sweep.sweep.engine import execute
 
-def dies_half_way(self, path, **kw):
+def dies_half_way(ds, path, encoding):
     with open(path, "wb") as fh:
         fh.write(b"\\x89HDF half a file")
     os.kill(os.getpid(), signal.SIGKILL)
 
-xr.Dataset.to_netcdf = dies_half_way
+cpd_sweep.io.to_netcdf4 = dies_half_way  # what writes the NetCDF file
 execute(sys.argv[1], sys.argv[2], scheduler="synchronous", quiet=True)
 """
 
