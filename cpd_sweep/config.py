@@ -23,7 +23,9 @@ out-of-range value raises ``ValueError`` naming the key path, before anything is
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -66,10 +68,28 @@ def check_preset(name, key: str = "case.preset") -> None:
 
 
 def preset_values(name: str, key: str = "case.preset") -> dict:
-    """The ``[params]`` table of a shipped preset."""
-    if not isinstance(name, str) or name not in list_presets():
-        raise ValueError(f"{key} = {name!r}: unknown preset{suggest(name, list_presets())}; "
-                         f"available: {', '.join(list_presets())}")
+    """The ``[params]`` table of a shipped preset (a copy: the caller may change it)."""
+    if isinstance(name, str):
+        try:  # the file's mtime in the key: an edited preset is read again
+            mtime = Path(str(resources.files("cpd_sweep") / "presets" / f"{name}.toml")
+                         ).stat().st_mtime_ns
+        except OSError:  # absent (the error below), or not a plain file
+            mtime = 0
+        try:
+            return copy.deepcopy(_preset_table(name, mtime))
+        except ValueError:  # not a shipped preset: the error below
+            pass
+    raise ValueError(f"{key} = {name!r}: unknown preset{suggest(str(name), list_presets())}; "
+                     f"available: {', '.join(list_presets())}")
+
+
+@functools.lru_cache(maxsize=32)
+def _preset_table(name: str, mtime_ns: int) -> dict:
+    """The parsed ``[params]`` of preset ``name`` (once per process and file version: a sweep
+    merges it into every point, and reading and parsing it took 1-3 ms, 5-15 % of a 2 s
+    point's run)."""
+    if name not in list_presets():
+        raise ValueError(name)
     text = (resources.files("cpd_sweep") / "presets" / f"{name}.toml").read_text()
     return tomllib.loads(text).get("params", {})
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import datetime
+import functools
 import os
 import platform
 import subprocess
@@ -41,8 +42,10 @@ TIME_ATTRS = {"units": "s", "long_name": "simulated time since the start of the 
 ``time`` and no epoch; on a continued run it counts from the first run's start)."""
 
 
+@functools.lru_cache(maxsize=1)
 def package_versions() -> str:
-    """``name=version`` of the packages a result depends on."""
+    """``name=version`` of the packages a result depends on (read once per process: the
+    modules imported are the ones that ran)."""
     names = ("cpd_sweep", "numpy", "numba", "xarray", "netCDF4", "dask", "distributed")
     out = []
     for name in names:
@@ -60,29 +63,59 @@ def _version() -> str:
         return "unknown"
 
 
+class GitQuery:
+    """The source tree's git commit and whether tracked files have uncommitted changes, asked
+    of git in two subprocesses started at once, in the background: :meth:`result` waits for
+    them (once). A sweep starts it first and reads it when it writes, so the two git calls
+    (30-60 ms of wall time on a loaded machine) overlap its set-up and its points."""
+
+    COMMANDS = (("rev-parse", "HEAD"), ("status", "--porcelain", "--untracked-files=no"))
+
+    def __init__(self):
+        here = str(Path(__file__).resolve().parent)
+        self._procs, self._result = [], None
+        try:
+            for args in self.COMMANDS:
+                self._procs.append(subprocess.Popen(
+                    ["git", "-C", here, *args], stdout=subprocess.PIPE,
+                    stderr=subprocess.DEVNULL, text=True))
+        except OSError:  # no git: "unknown"
+            self._procs = None
+
+    def result(self) -> tuple[str, str]:
+        """``(commit, dirty)``: the commit hash or "unknown" outside a checkout, and "true",
+        "false" or "unknown"."""
+        if self._result is None:
+            self._result = ("unknown", "unknown")
+            if self._procs is not None:
+                outs = []
+                for proc in self._procs:
+                    try:
+                        out, _ = proc.communicate(timeout=5)
+                    except subprocess.TimeoutExpired:
+                        proc.kill()
+                        proc.communicate()
+                        out = None
+                    outs.append(out if proc.returncode == 0 else None)
+                commit, status = outs
+                self._result = (commit.strip() if commit is not None else "unknown",
+                                ("true" if status.strip() else "false") if status is not None
+                                else "unknown")
+        return self._result
+
+
 def git_commit() -> str:
     """The source tree's git commit, or "unknown" outside a checkout."""
-    try:
-        here = Path(__file__).resolve().parent
-        out = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, timeout=5)
-        return out.stdout.strip() if out.returncode == 0 else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    return GitQuery().result()[0]
 
 
 def git_dirty() -> str:
     """"true" if the source tree has uncommitted changes to tracked files, "false" if not,
     "unknown" outside a checkout."""
-    try:
-        here = Path(__file__).resolve().parent
-        out = subprocess.run(["git", "-C", str(here), "status", "--porcelain",
-                              "--untracked-files=no"], capture_output=True, text=True, timeout=5)
-        return ("true" if out.stdout.strip() else "false") if out.returncode == 0 else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    return GitQuery().result()[1]
 
 
+@functools.lru_cache(maxsize=1)
 def host_cpu() -> str:
     """The CPU model and logical CPU count of this machine."""
     try:
@@ -94,15 +127,17 @@ def host_cpu() -> str:
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} logical CPUs"
 
 
-def provenance_attrs() -> dict:
-    """Global attributes every result file carries."""
+def provenance_attrs(git: GitQuery | None = None) -> dict:
+    """Global attributes every result file carries; ``git``: a :class:`GitQuery` started
+    earlier (else git is asked now)."""
+    commit, dirty = (git or GitQuery()).result()
     return {
         "Conventions": "CF-1.10",
         "source": "cpd_sweep drill-string model (lumped chain, Detournay-Defourny law, RK4)",
         "package_versions": package_versions(),
         "cpd_sweep_version": _version(),
-        "git_commit": git_commit(),
-        "git_dirty": git_dirty(),  # "true": the numbers may come from uncommitted code
+        "git_commit": commit,
+        "git_dirty": dirty,  # "true": the numbers may come from uncommitted code
         "host": f"{platform.node()} {platform.machine()}",
         "host_cpu": host_cpu(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from cpd_sweep.io import clear_temporaries, open_results, refuse_input_as_output
 from cpd_sweep.lock import output_lock
-from cpd_sweep.model.dataset import git_commit
+from cpd_sweep.model.dataset import GitQuery
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.sweep import store
 from cpd_sweep.sweep.journal import Journal, PointStatus, check_resumable, journal_path
@@ -73,26 +73,30 @@ def execute(sweep: Sweep | str | Path, out: str | Path | None = None, *,
     the results at ``out`` were made by an earlier version of the sweep file with fewer axis
     values; only the new points are computed (:mod:`cpd_sweep.sweep.extend`)."""
     t0 = time.perf_counter()
-    if not isinstance(sweep, Sweep):
-        sweep = load_sweep(sweep)
-    if chunk_size is not None and not is_chunk_size(chunk_size):
-        raise ValueError(f"chunk_size = {chunk_size!r}: must be a whole number >= 1 or "
-                         "\"auto\"")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise ValueError(f"workers = {workers!r}: must be a whole number >= 1")
-    if resume and fresh:
-        raise ValueError("--resume and --fresh exclude each other")
-    c = sweep.compute
-    compute = Compute(scheduler or c.scheduler, c.workers if workers is None else workers,
-                      c.chunk_size if chunk_size is None else chunk_size)
-    out = Path(out) if out else default_output(sweep)
-    refuse_input_as_output(out, sweep.path)
-    # before the lock and the journal, so a refused start leaves nothing behind
-    check_sweep(sweep, out, compute)
-    with output_lock(out):
-        return _execute_locked(sweep, out, compute, resume, fresh, quiet, command, t0,
-                               extend)
+    git = GitQuery()  # in the background while the run starts (the history line needs it)
+    try:
+        if not isinstance(sweep, Sweep):
+            sweep = load_sweep(sweep)
+        if chunk_size is not None and not is_chunk_size(chunk_size):
+            raise ValueError(f"chunk_size = {chunk_size!r}: must be a whole number >= 1 or "
+                             "\"auto\"")
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                    or workers < 1):
+            raise ValueError(f"workers = {workers!r}: must be a whole number >= 1")
+        if resume and fresh:
+            raise ValueError("--resume and --fresh exclude each other")
+        c = sweep.compute
+        compute = Compute(scheduler or c.scheduler, c.workers if workers is None else workers,
+                          c.chunk_size if chunk_size is None else chunk_size)
+        out = Path(out) if out else default_output(sweep)
+        refuse_input_as_output(out, sweep.path)
+        # before the lock and the journal, so a refused start leaves nothing behind
+        check_sweep(sweep, out, compute)
+        with output_lock(out):
+            return _execute_locked(sweep, out, compute, resume, fresh, quiet, command, t0,
+                                   extend, git)
+    finally:
+        git.result()  # the git processes reaped, whatever happened (no second wait)
 
 
 def completed_results(out: Path, sweep: Sweep):
@@ -109,7 +113,9 @@ def completed_results(out: Path, sweep: Sweep):
 
 
 def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fresh: bool,
-                    quiet: bool, command: str, t0: float, extend: bool = False) -> SweepRun:
+                    quiet: bool, command: str, t0: float, extend: bool = False,
+                    git: GitQuery | None = None) -> SweepRun:
+    git = git or GitQuery()
     jpath = journal_path(out)
     header = store.header_for(sweep)
     found = None  # what a journal to continue holds
@@ -166,7 +172,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
             journal.event(f"{kind}: {command or 'execute'} "
                           f"({compute.scheduler}, {threads} workers, chunk_size "
                           f"{n_chunk}); {before} of {sweep.grid.size} points on disk, "
-                          f"{len(todo)} to compute{skipped}; git {git_commit()[:12]}")
+                          f"{len(todo)} to compute{skipped}; git {git.result()[0][:12]}")
             writer.begin(journal.points, provenance(journal.header, journal.history())[0])
             t_setup = time.perf_counter()
             t_warm = warm_up() if todo and not stability else 0.0
@@ -210,7 +216,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         journal.event(f"finished: {journal.computed} points computed in "
                       f"{t_done - t_fan:.1f} s, {len(failures)} of {sweep.grid.size} not ok")
         history, attrs = provenance(journal.header, journal.history())
-        ds = add_summaries(store.build_dataset(sweep, journal.points, history), sweep)
+        ds = add_summaries(store.build_dataset(sweep, journal.points, history, git), sweep)
         ds.attrs.update(attrs)
         writer.finish(ds)
     finally:

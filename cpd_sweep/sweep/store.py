@@ -67,10 +67,11 @@ def axis_coords(grid) -> dict:
     return coords
 
 
-def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
+def build_roots(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     """The results Dataset of a stability sweep (``output.analysis = "stability"``): the
     leading characteristic root's ``growth_rate`` [1/s], ``frequency`` [Hz] and
-    ``unstable_roots`` over the axes, with ``status`` and ``message``; pending points NaN."""
+    ``unstable_roots`` over the axes, with ``status`` and ``message``; pending points NaN.
+    ``git``: as in :func:`build_dataset`."""
     grid = sweep.grid
     n, shape, dims = grid.size, grid.shape, grid.dims
     status = np.full(n, PointStatus.pending, np.int8)
@@ -92,7 +93,7 @@ def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
     data.update(parameter_variables(sweep))  # every fixed parameter, with units
     ds = xr.Dataset(data, coords=axis_coords(grid))
     counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
-    ds.attrs.update(provenance_attrs())
+    ds.attrs.update(provenance_attrs(git))
     ds.attrs.update({
         "title": f"{sweep.name}: {sweep.description}".rstrip(": "),
         "sweep_name": sweep.name, "sweep_file": sweep.path, "sweep_toml": sweep.text,
@@ -104,16 +105,18 @@ def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
     return ds
 
 
-def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
+def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     """The results file's Dataset from finished points (grid index -> PointRecord).
 
     Dimensions are the sweep axes (plus ``time`` for traces); every point not in ``points``
     is ``pending`` with NaN metrics. Only deterministic values enter the data variables (not
     the wall times), so a resumed sweep gives the same variables as an uninterrupted one.
+    ``git``: a ``model.dataset.GitQuery`` started earlier (the run's start), else git is asked
+    now.
     """
     grid, out, solver = sweep.grid, sweep.output, sweep.solver
     if out.analysis == "stability":
-        return build_roots(sweep, points, history)
+        return build_roots(sweep, points, history, git)
     n, shape, dims = grid.size, grid.shape, grid.dims
     status = np.full(n, PointStatus.pending, np.int8)
     message = np.full(n, "pending", dtype=object)
@@ -183,7 +186,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
             "units": "1", "long_name": f"rate of penetration over that of the point with "
                                        f"{ref} (same other coordinates), minus 1"})
     counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
-    ds.attrs.update(provenance_attrs())
+    ds.attrs.update(provenance_attrs(git))
     ds.attrs.update({
         "title": f"{sweep.name}: {sweep.description}".rstrip(": "),
         "sweep_name": sweep.name, "sweep_file": sweep.path, "sweep_toml": sweep.text,
