@@ -29,8 +29,9 @@ def count(text: str) -> int:
 def add_compute(p, scheduler_default: str | None) -> None:
     """``--scheduler`` and ``--workers``, shared by the sweep and calibrate commands."""
     p.add_argument("--scheduler", default=scheduler_default,
-                   help="distributed (default), synchronous, threads, processes, or the "
-                        "address tcp://host:port of a running dask scheduler")
+                   help="threads (the sweep default), distributed (a LocalCluster), "
+                        "synchronous, processes, or the address tcp://host:port of a running "
+                        "dask scheduler")
     p.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
 
 

@@ -106,9 +106,9 @@ def run_grid(axes, params=None, *, preset=None, solver=None, output=None, schedu
     preset : str, a shipped preset (``cpd_sweep/presets``); None: the schema's defaults
     solver : a :class:`~cpd_sweep.model.solver.Solver` or a dict as ``[solver]``
     output : dict as ``[output]`` (summary, traces, stride, reference, save_state, analysis)
-    scheduler : "distributed" (a LocalCluster; the default), "synchronous", "threads",
-        "processes" or the address of a running dask scheduler; ``workers``, ``chunk_size``
-        as in ``[compute]``
+    scheduler : "threads" (the default: the kernels release the GIL), "distributed" (a
+        LocalCluster), "synchronous", "processes" or the address of a running dask scheduler;
+        ``workers``, ``chunk_size`` as in ``[compute]``
     out : path of the results file (NetCDF); None keeps the results in memory only (the run
         goes through a temporary folder). With a path, ``resume=True`` continues an
         interrupted call with the same arguments, and ``fresh=True`` discards its journal.

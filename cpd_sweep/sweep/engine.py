@@ -152,7 +152,9 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         print(starting_line(sweep.name, compute, len(todo), len(on_disk), not stability),
               file=sys.stderr, flush=True)
     writer = store.results_writer(out, sweep)  # NetCDF at the end, or a zarr store as it goes
+    t_client = time.perf_counter()
     with scheduler_client(compute, warm=bool(todo) and not stability, quiet=quiet) as client:
+        t_client = time.perf_counter() - t_client
         # the scheduler answered: only now the journal, so a failed start leaves none behind
         journal = (Journal.resume(jpath, header, found) if resumed
                    else Journal.create(jpath, header))
@@ -197,6 +199,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
             elif chunks:
                 args = (sweep.preset, sweep.solver, sweep.output.kernel_output, trace_rows,
                         prime_limits(sweep, todo), sweep.start, sweep.output.save_state)
+            t_limits = time.perf_counter() - t_fan
             if chunks:
                 _fan_out(chunks, args, compute, on_result, progress.begin, client, task, after)
         except BaseException:
@@ -227,9 +230,11 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
     todo = set(todo)
     kernel = sum(r.elapsed for r in journal.points.values() if r.index in todo)
     return SweepRun(ds, out, sweep.grid.size, before, journal.computed, failures, {
-        # cluster_start: imports, cluster and worker warm-up until the first task is submitted;
-        # compute: first task submitted -> last point in the journal; cluster_stop: teardown
-        "setup": t_setup - t0, "warm_up": t_warm,
+        # cluster_start: from the warm-up to the first task submitted (the stability limits,
+        # "limits", included); compute: first task submitted -> last point in the journal;
+        # cluster_stop: teardown; scheduler_start: a cluster's start (in "setup")
+        "setup": t_setup - t0, "warm_up": t_warm, "scheduler_start": t_client,
+        "limits": t_limits if chunks and not stability else 0.0,
         "cluster_start": progress.first - t_fan if chunks else 0.0,
         "compute": progress.latest - progress.first if chunks else 0.0,
         "cluster_stop": t_done - progress.latest if chunks else 0.0,
@@ -252,8 +257,9 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, **option
     ----------
     sweep : Sweep, or the path of a sweep file
     out : path of the results file; default ``results/<sweep name>.nc``
-    **options : ``scheduler`` ("distributed" = LocalCluster, "synchronous", "threads",
-        "processes" or ``tcp://host:port``), ``workers``, ``chunk_size`` (int or "auto"),
+    **options : ``scheduler`` ("threads", the default; "distributed" = LocalCluster,
+        "synchronous", "processes" or ``tcp://host:port``), ``workers``, ``chunk_size`` (int
+        or "auto"),
         ``resume``, ``fresh``, ``quiet``; they override the file's ``[compute]``
 
     Returns

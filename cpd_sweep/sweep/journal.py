@@ -231,6 +231,7 @@ class Journal:
         self._fh.truncate(good)  # drop a torn tail before appending after it
         self._fh.seek(good)
         self._synced = time.monotonic()
+        self._unsynced = False  # written since the last fsync (else close need not sync)
 
     @classmethod
     def create(cls, path: str | Path, header: dict) -> "Journal":
@@ -260,9 +261,10 @@ class Journal:
         try:
             self._fh.write(data)
             self._fh.flush()  # in the OS now: a killed process loses nothing written so far
+            self._unsynced = True
             if sync or time.monotonic() - self._synced >= SYNC_INTERVAL:
                 os.fsync(self._fh.fileno())
-                self._synced = time.monotonic()
+                self._synced, self._unsynced = time.monotonic(), False
         except OSError as exc:  # what is on disk stays readable: a torn tail is dropped
             self._failed = True
             if is_no_space(exc, self.path.parent):
@@ -293,7 +295,8 @@ class Journal:
             return
         try:
             self._fh.flush()
-            os.fsync(self._fh.fileno())
+            if self._unsynced:  # after a synced "finished" line: nothing new (2 ms saved)
+                os.fsync(self._fh.fileno())
         except OSError:
             if not self._failed:
                 raise

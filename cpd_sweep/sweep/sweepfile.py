@@ -57,7 +57,7 @@ class Compute:
     address of a running dask scheduler), ``workers`` (local worker processes or threads) and
     ``chunk_size`` (points per task, or "auto")."""
 
-    scheduler: str = "distributed"
+    scheduler: str = "threads"  # the kernels release the GIL (benchmarks/README.md, "Short sweeps")
     workers: int = 2
     chunk_size: int | str = "auto"
 
