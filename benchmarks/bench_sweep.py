@@ -114,7 +114,8 @@ def sweep_run(sweep, scheduler: str, workers: int) -> dict:
         wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
     keep = ("setup", "scheduler_start", "warm_up", "limits", "cluster_start", "compute",
             "cluster_stop", "write", "kernel_in_workers", "chunk_size")
-    return {**{k: t[k] for k in keep}, "wall": wall, "cpu": cpu}
+    # (.get: an older checkout, measured with PYTHONPATH, times fewer phases)
+    return {**{k: t.get(k, 0.0) for k in keep}, "wall": wall, "cpu": cpu}
 
 
 def machine_ceiling(t_end: float) -> float:

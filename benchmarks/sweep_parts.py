@@ -28,7 +28,11 @@ def _timed(fn) -> tuple:
 def measure(sweep, repeats: int) -> dict:
     """The parts' wall and CPU times [s] for ``sweep`` (run once, synchronously, for its
     records and Dataset)."""
-    from cpd_sweep.io import encoding_for, to_netcdf4
+    from cpd_sweep import io
+    from cpd_sweep.io import encoding_for
+    to_netcdf4 = getattr(io, "to_netcdf4", None) or (  # an older checkout: xarray's write
+        lambda ds, path, enc: ds.to_netcdf(path, engine="netcdf4", format="NETCDF4",
+                                           encoding=enc))
     from cpd_sweep.sweep import store
     from cpd_sweep.sweep.engine import execute
     from cpd_sweep.sweep.journal import Journal

@@ -13,6 +13,7 @@ import os
 import re
 import shutil
 import tempfile
+import threading
 from pathlib import Path
 
 import xarray as xr
@@ -167,9 +168,15 @@ def _xarray_writing():
 
 def netcdf4_store(path: str | Path):
     """A new NETCDF4 file at ``path``, open for :func:`write_into` (close it when done), or
-    None if this xarray's internals are not the expected ones."""
+    None if this xarray's internals are not the expected ones. Its lock is this process's
+    (netCDF-C's global lock and one of its own): xarray would otherwise take a distributed
+    lock while a dask Client is open, which fails once the cluster is gone."""
     found = _xarray_writing()
-    return None if found is None else found[0].open(str(path), mode="w", format="NETCDF4")
+    if found is None:
+        return None
+    from xarray.backends.locks import NETCDFC_LOCK, combine_locks
+    return found[0].open(str(path), mode="w", format="NETCDF4",
+                         lock=combine_locks([NETCDFC_LOCK, threading.Lock()]))
 
 
 def write_into(store, ds: xr.Dataset, encoding: dict) -> None:

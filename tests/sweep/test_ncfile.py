@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 from test_sweep_files import TINY, edit
 
-from cpd_sweep.io import write_netcdf
+from cpd_sweep.io import netcdf4_store, write_netcdf
 from cpd_sweep.sweep import ncfile, store
 from cpd_sweep.sweep.engine import execute
 from cpd_sweep.sweep.sweepfile import parse_sweep
@@ -58,3 +58,30 @@ def test_fits_refuses_other_variables_dtypes_and_non_strings():
     assert not ncfile.fits(ds, ds.assign(x=ds["x"].astype("float32")))
     assert not ncfile.fits(ds, ds.assign(s=("a", [None, "q"])))
     assert ncfile.changed(ds, ds.assign(x=("a", [1.0, 3.0]))) == ["x"]
+
+
+
+def test_the_skeleton_under_a_local_cluster(tmp_path, monkeypatch):
+    """The skeleton is written while a distributed Client is open and filled after it closed."""
+    whole = []
+    real = store.write_results
+    monkeypatch.setattr(store, "write_results", lambda ds, out: whole.append(1) or real(ds, out))
+    run = execute(parse_sweep(TINY), tmp_path / "a.nc", scheduler="distributed", workers=1,
+                  quiet=True)
+    assert not whole
+    write_netcdf(run.dataset, tmp_path / "b.nc", float32=True)
+    same_file(tmp_path / "a.nc", tmp_path / "b.nc")
+
+
+def test_the_store_lock_is_local_while_a_client_is_open(tmp_path):
+    """xarray picks a distributed lock for a file opened while a Client is the default
+    scheduler; that lock fails once the cluster is gone (at the skeleton's close)."""
+    from distributed import Client, Lock
+
+    with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0"):
+        st = netcdf4_store(tmp_path / "x.nc")
+    try:
+        locks = getattr(st.lock, "locks", [st.lock])
+        assert locks and not any(isinstance(lock, Lock) for lock in locks)
+    finally:
+        st.close()
