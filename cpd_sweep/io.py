@@ -13,7 +13,6 @@ import os
 import re
 import shutil
 import tempfile
-import threading
 from pathlib import Path
 
 import xarray as xr
@@ -138,9 +137,13 @@ def _umask() -> int:
     return mask
 
 
-def _xarray_writing():
-    """``(NetCDF4DataStore, DefineFirst, api)`` from xarray's internals (where they are in
-    this xarray), or None: then the plain ``to_netcdf`` is used."""
+def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
+    """``ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)``, the same
+    file, with every variable defined before any data is written. xarray writes each variable
+    as it defines it, so libnetcdf leaves and re-enters define mode (rewriting the file's
+    metadata) once per variable: about half of the write of a sweep's ~100 variables (most
+    of them 0-d fixed parameters; benchmarks/README.md, "Short sweeps"). Falls back to the
+    plain call for dask-backed data or an xarray without these internals."""
     try:
         from xarray.backends import NetCDF4DataStore
         from xarray.backends.common import ArrayWriter
@@ -148,9 +151,14 @@ def _xarray_writing():
             from xarray.backends import writers as api
         except ImportError:  # before: the same functions in backends.api
             from xarray.backends import api
-        api._validate_attrs, api._validate_dataset_names, api.dump_to_store  # noqa: B018
+        _validate_attrs, _validate_dataset_names = api._validate_attrs, \
+            api._validate_dataset_names
+        dump_to_store = api.dump_to_store
     except (ImportError, AttributeError):
-        return None
+        ArrayWriter = None
+    if ArrayWriter is None or ds.chunks:
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        return
 
     class DefineFirst(ArrayWriter):
         """Keeps the writes (numpy data only) until :meth:`sync`."""
@@ -163,93 +171,39 @@ def _xarray_writing():
         def sync(self, compute=True, chunkmanager_store_kwargs=None):
             for source, target, region in zip(self.sources, self.targets, self.regions):
                 target[region if region else ...] = source
-    return NetCDF4DataStore, DefineFirst, api
 
-
-def netcdf4_store(path: str | Path):
-    """A new NETCDF4 file at ``path``, open for :func:`write_into` (close it when done), or
-    None if this xarray's internals are not the expected ones. Its lock is this process's
-    (netCDF-C's global lock and one of its own): xarray would otherwise take a distributed
-    lock while a dask Client is open, which fails once the cluster is gone."""
-    found = _xarray_writing()
-    if found is None:
-        return None
-    from xarray.backends.locks import NETCDFC_LOCK, combine_locks
-    return found[0].open(str(path), mode="w", format="NETCDF4",
-                         lock=combine_locks([NETCDFC_LOCK, threading.Lock()]))
-
-
-def write_into(store, ds: xr.Dataset, encoding: dict) -> None:
-    """``ds`` into an open :func:`netcdf4_store`, every variable defined before any data is
-    written; a variable already in the file keeps its definition and gets ``ds``'s data and
-    attributes (as xarray's append mode does)."""
-    _, define_first, api = _xarray_writing()
-    api._validate_dataset_names(ds)
-    api._validate_attrs(ds, "netcdf4", False)
-    writer = define_first()
-    api.dump_to_store(ds, store, writer, encoding=encoding)
-    writer.sync()
-
-
-def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
-    """``ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)``, the same
-    file, with every variable defined before any data is written. xarray writes each variable
-    as it defines it, so libnetcdf leaves and re-enters define mode (rewriting the file's
-    metadata) once per variable: about half of the write of a sweep's ~100 variables (most
-    of them 0-d fixed parameters; benchmarks/README.md, "Short sweeps"). Falls back to the
-    plain call for dask-backed data or an xarray without these internals."""
-    store = None if ds.chunks else netcdf4_store(path)
-    if store is None:
-        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        return
+    _validate_dataset_names(ds)
+    _validate_attrs(ds, "netcdf4", False)
+    store = NetCDF4DataStore.open(str(path), mode="w", format="NETCDF4")
     try:
-        write_into(store, ds, encoding)
+        writer = DefineFirst()
+        dump_to_store(ds, store, writer, encoding=encoding)
+        writer.sync()
     finally:
         store.close()
 
 
-def new_temporary(path: Path) -> Path:
-    """An empty temporary file beside ``path`` (``<name>.XXXXXXXX.tmp``, which
-    :func:`clear_temporaries` removes after a kill)."""
+def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
+    """Write ``ds`` to ``path`` atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
-    return Path(tmp)
-
-
-def discard(tmp: Path, path: Path, exc: BaseException) -> None:
-    """After a failed write of ``path``: remove ``tmp``; a full disk raises OutputError."""
-    full = is_no_space(exc, path.parent)  # before the unlink frees the space
-    Path(tmp).unlink(missing_ok=True)
-    if full:
-        raise no_space(path) from exc
-
-
-def publish(tmp: Path, path: Path) -> Path:
-    """Put the complete temporary file ``tmp`` in place of ``path`` atomically and durably
-    (fsync, ``os.replace``, fsync of the folder); on failure ``tmp`` is removed."""
     try:
+        to_netcdf4(ds, tmp, encoding_for(ds, float32))
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a result file is a plain file
         os.replace(tmp, path)
         fsync_dir(path.parent)
     except BaseException as exc:
-        discard(tmp, path, exc)
+        full = is_no_space(exc, path.parent)  # before the unlink frees the space
+        Path(tmp).unlink(missing_ok=True)
+        if full:
+            raise no_space(path) from exc
         raise
     return path
 
-
-def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
-    """Write ``ds`` to ``path`` atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
-    path = Path(path)
-    tmp = new_temporary(path)
-    try:
-        to_netcdf4(ds, tmp, encoding_for(ds, float32))
-    except BaseException as exc:
-        discard(tmp, path, exc)
-        raise
-    return publish(tmp, path)
 
 
 def write_zarr(ds: xr.Dataset, path: str | Path) -> Path:

@@ -215,20 +215,34 @@ def write_results(ds: xr.Dataset, out: str | Path) -> Path:
     return write_netcdf(ds, out, float32=True)
 
 
+class FileWriter:
+    """The results writer of a NetCDF file: nothing while the sweep runs (the journal holds
+    the points), the whole file atomically at the end (see :func:`results_writer`)."""
+
+    def __init__(self, out: Path):
+        self.out = out
+
+    def begin(self, points: dict, history: str) -> None:
+        """Called once the journal exists, with the points it holds."""
+
+    def add(self, records) -> None:
+        """Called with each task's finished points, after the journal has them."""
+
+    def finish(self, ds: xr.Dataset) -> Path:
+        return write_results(ds, self.out)
+
+    def close(self) -> None:
+        """Called when the run stops before :meth:`finish`."""
+
+
 def results_writer(out: str | Path, sweep):
-    """The writer the engine feeds for the output ``out``: ``ncfile.NetCDFWriter`` (the
-    file's skeleton while the points run, their data at the end) for NetCDF,
+    """The writer the engine feeds for the output ``out``: :class:`FileWriter` for NetCDF,
     ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store."""
     out = Path(out)
     if results_format(out) == "zarr":
         from cpd_sweep.sweep.zarrstore import LiveStore
         return LiveStore(out, partial(build_dataset, sweep), sweep.grid.dims, sweep.grid.shape)
-    from cpd_sweep.sweep.ncfile import NetCDFWriter
-    from cpd_sweep.sweep.summaries import add_summaries
-
-    def build(points, history, git=None):  # what the engine writes, of any points
-        return add_summaries(build_dataset(sweep, points, history, git), sweep)
-    return NetCDFWriter(out, build)
+    return FileWriter(out)
 
 
 def read_partial(out: str | Path, sweep) -> xr.Dataset:

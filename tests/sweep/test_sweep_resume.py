@@ -96,12 +96,12 @@ import os, signal, sys
 import cpd_sweep.io
 from cpd_sweep.sweep.engine import execute
 
-def dies_half_way(tmp, path):  # the temporary file torn, before it is put in place
-    with open(tmp, "wb") as fh:
+def dies_half_way(ds, path, encoding):
+    with open(path, "wb") as fh:
         fh.write(b"\\x89HDF half a file")
     os.kill(os.getpid(), signal.SIGKILL)
 
-cpd_sweep.io.publish = dies_half_way  # the last step of the NetCDF write
+cpd_sweep.io.to_netcdf4 = dies_half_way  # what writes the NetCDF file
 execute(sys.argv[1], sys.argv[2], scheduler="synchronous", quiet=True)
 """
 
