@@ -25,7 +25,8 @@ over the repeats:
 
 Every figure goes through ``sanity.py`` (a speed-up above a ceiling, a negative overhead, a
 "median" of fewer than 3 repeats are flagged, not printed). ``--quick`` (CI): the default
-scheduler only, at 2 s, 3 repeats. Prints markdown and writes JSON (benchmarks/results/).
+scheduler only, at 2 s, 3 repeats, no parts. Prints markdown and writes JSON
+(benchmarks/results/).
 """
 from __future__ import annotations
 
@@ -245,7 +246,7 @@ def report(res: dict) -> list:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
-                    help="CI: the default scheduler at 2 s, 3 repeats (under 60 s)")
+                    help="CI: the default scheduler at 2 s, 3 repeats, no parts (under 60 s)")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--t-end", type=float, action="append",
                     help="simulated seconds per point (repeatable; default 2 and 60)")
@@ -273,9 +274,10 @@ def main(argv=None) -> dict:
         result["flags"].update({f"{t_end:g}s/{k}": v for k, v in res["flags"].items()})
         result["runs"].append(res)
         lines += report(res) + [""]
-    parts = sweep_parts.measure(bench_sweep(2.0), 3 if args.quick else 9)
-    result["parts"] = parts
-    lines += sweep_parts.report(parts)
+    if not args.quick:  # (CI's budget for this script is 90 s)
+        parts = sweep_parts.measure(bench_sweep(2.0), 9)
+        result["parts"] = parts
+        lines += sweep_parts.report(parts)
     print("\n".join(lines))
     path = Path(args.json or Path(__file__).parent / "results" / "bench_sweep.json")
     path.parent.mkdir(parents=True, exist_ok=True)

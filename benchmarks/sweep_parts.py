@@ -42,9 +42,9 @@ def measure(sweep, repeats: int) -> dict:
         captured = {}
         real = store.build_dataset
 
-        def capture(sw, pts, history, git=None):
+        def capture(sw, pts, history, *more):
             captured.update(pts)
-            return real(sw, pts, history, git)
+            return real(sw, pts, history, *more)
         store.build_dataset = capture
         try:
             execute(sweep, tmp / "r2.nc", scheduler="synchronous", quiet=True)
