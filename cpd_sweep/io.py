@@ -186,15 +186,18 @@ def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
             for source, target, region in zip(self.sources, self.targets, self.regions):
                 target[region if region else ...] = source
 
-    _validate_dataset_names(ds)
-    _validate_attrs(ds, "netcdf4", False)
-    store = NetCDF4DataStore.open(str(path), mode="w", format="NETCDF4")
     try:
-        writer = DefineFirst()
-        dump_to_store(ds, store, writer, encoding=encoding)
-        writer.sync()
-    finally:
-        store.close()
+        _validate_dataset_names(ds)
+        _validate_attrs(ds, "netcdf4", False)
+        store = NetCDF4DataStore.open(str(path), mode="w", format="NETCDF4")
+        try:
+            writer = DefineFirst()
+            dump_to_store(ds, store, writer, encoding=encoding)
+            writer.sync()
+        finally:
+            store.close()
+    except (TypeError, AttributeError):  # xarray's internals changed their signatures
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
 
 
 def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
