@@ -4,13 +4,18 @@ counts under callgrind (repeatable on a loaded machine).
     python benchmarks/ab_kernel.py /work/main /work/wt_perf [--rounds 150] [--steps 5000]
                                    [--sizes 1 81] [--callgrind] [--json FILE]
 
-Wall time: one long-lived worker process per checkout (``PYTHONPATH=<checkout>``, its own
-numba cache), each with the benchmark's CASE prepared at every size
-(``bench_kernel.prepared_run``; ``n = 1`` is the bit alone, the fixed part per step). The
-driver asks the workers in turn, round after round, to time one kernel call of ``steps``
-steps, so the load of the shared machine falls on both alike; it reports the p10 and the
-median of the rounds in ns per step, and from the p10s the fixed part (``n = 1``), the part
-per node ``(t(n) - t(1)) / (n - 1)`` and the ns per state per step.
+Wall time: one process holds both checkouts' kernels, compiled (checkout A's ``cpd_sweep``
+is imported, its runs prepared, then its modules are dropped from ``sys.modules`` and B's are
+imported; each prepared run keeps its own module objects), each with the benchmark's CASE
+prepared at every size (``bench_kernel.prepared_run``; ``n = 1`` is the bit alone, the fixed
+part per step). The rounds alternate which checkout goes first; every round times one kernel
+call of ``steps`` steps of each, so the load of the shared machine falls on both alike. It
+reports the p10 and the median of the rounds in ns per step, and from the p10s the fixed part
+(``n = 1``), the part per node ``(t(n) - t(1)) / (n - 1)`` and the ns per state per step; and,
+as a check of the method, the B / A ratio of the p10s over the rounds A went first and
+over those B went first (``order_check``: equal within noise for an unbiased A/B, and about
+1.0 for an A/A run of two checkouts of one commit). The former two-worker version (one
+process per checkout) showed a bias of up to 25 % that followed the process, not the code.
 
 Instructions (``--callgrind``): per checkout, one process under ``valgrind --tool=callgrind``
 that counts only its kernel runs of ``s1`` and ``s2`` steps at each size; the difference over
@@ -32,17 +37,31 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 _WORKER = """
-import sys; sys.path.insert(0, %(here)r)
-import cpd_sweep
+import sys
+sys.path.insert(0, %(here)r)
 from bench_kernel import prepared_run
-print(cpd_sweep.__file__, flush=True)
+roots, sizes, steps = %(roots)r, %(sizes)r, %(steps)r
 runs = {}
+for tag, root in enumerate(roots):
+    for name in [m for m in sys.modules if m == "cpd_sweep" or m.startswith("cpd_sweep.")]:
+        del sys.modules[name]  # the runs prepared so far keep their own module objects
+    sys.path.insert(0, root)
+    import cpd_sweep
+    if not cpd_sweep.__file__.startswith(root):
+        raise RuntimeError("checkout %%s: imported %%s" %% (root, cpd_sweep.__file__))
+    for n in sizes:
+        runs[tag, n] = prepared_run(n, steps)
+        runs[tag, n]()  # compile / load and warm up
+    sys.path.remove(root)
+print("ready", flush=True)
 for line in sys.stdin:
-    n, steps = map(int, line.split())
-    if (n, steps) not in runs:
-        runs[n, steps] = prepared_run(n, steps)
-        runs[n, steps]()
-    print(runs[n, steps](), flush=True)
+    r = int(line)
+    order = (0, 1) if r %% 2 == 0 else (1, 0)  # alternate who goes first
+    out = []
+    for n in sizes:
+        for tag in order:
+            out.append("%%d %%d %%r" %% (tag, n, runs[tag, n]()))
+    print(" ".join(out), flush=True)
 """
 
 _COUNT = """
@@ -75,43 +94,41 @@ def _env(root: str, cache: str) -> dict:
     return env
 
 
-def wall(roots: list[str], sizes: list[int], steps: int, rounds: int, caches: list[str]) -> dict:
-    """``{root: {n: [seconds per round]}}``, the checkouts interleaved round by round."""
-    procs = [subprocess.Popen([sys.executable, "-c", _WORKER % {"here": HERE}],
-                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                              env=_env(root, cache), cwd=root)
-             for root, cache in zip(roots, caches)]
-    for root, proc in zip(roots, procs):  # python -c puts the cwd first on sys.path
-        where = proc.stdout.readline().strip()
-        if not where.startswith(os.path.join(root, "cpd_sweep")):
-            raise RuntimeError(f"the worker for {root} imported {where}")
+def wall(roots: list[str], sizes: list[int], steps: int, rounds: int, cache: str) -> dict:
+    """``{root: {n: [(seconds, went_first)]}}``: both checkouts in one worker process, round
+    by round, the order alternating."""
+    env = _env("", cache)
+    env.pop("PYTHONPATH")
+    code = _WORKER % {"here": HERE, "roots": roots, "sizes": sizes, "steps": steps}
+    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True, env=env, cwd=tempfile.gettempdir())
     times = {root: {n: [] for n in sizes} for root in roots}
     try:
-        for r in range(rounds + 1):  # round 0: compile / load and warm up
-            order = list(zip(roots, procs))
-            if r % 2:  # alternate who goes first
-                order.reverse()
-            for n in sizes:
-                for root, proc in order:
-                    proc.stdin.write(f"{n} {steps}\n")
-                    proc.stdin.flush()
-                    secs = float(proc.stdout.readline())
-                    if r:
-                        times[root][n].append(secs)
+        if proc.stdout.readline().strip() != "ready":
+            raise RuntimeError("the A/B worker failed to start")
+        for r in range(rounds):
+            proc.stdin.write(f"{r}\n")
+            proc.stdin.flush()
+            items = proc.stdout.readline().split()
+            for i in range(0, len(items), 3):
+                tag, n, secs = int(items[i]), int(items[i + 1]), float(items[i + 2])
+                times[roots[tag]][n].append((secs, (r % 2 == 0) == (tag == 0)))
     finally:
-        for proc in procs:
-            proc.stdin.close()
-            proc.wait()
+        proc.stdin.close()
+        proc.wait()
     return times
 
 
 def summarise(times: dict, steps: int) -> dict:
-    """p10 and median ns per step per size, and the parts from the p10s."""
+    """p10 and median ns per step per size, the parts from the p10s, and the order check:
+    per size, the B / A ratio of the p10s over the rounds A went first and over those B went
+    first (on a loaded machine a call is preempted now and then, a few ms each; the p10 is
+    what is left without)."""
     out = {}
     for root, by_n in times.items():
         row = {}
-        for n, secs in by_n.items():
-            ns = np.array(secs) / steps * 1e9
+        for n, rounds in by_n.items():
+            ns = np.array([secs for secs, _ in rounds]) / steps * 1e9
             row[n] = {"p10_ns_per_step": float(np.percentile(ns, 10)),
                       "median_ns_per_step": float(np.median(ns)), "rounds": len(ns)}
         if 1 in row:
@@ -123,6 +140,15 @@ def summarise(times: dict, steps: int) -> dict:
             if n > 1:
                 row[f"ns_per_state_step_{n}"] = row[n]["p10_ns_per_step"] / (4 * n)
         out[root] = row
+    a, b = times
+    check = {}
+    for n in times[a]:
+        check[n] = {}
+        for who in ("A", "B"):
+            keep = [i for i, (_, a_first) in enumerate(times[a][n]) if a_first == (who == "A")]
+            p10 = [np.percentile([times[root][n][i][0] for i in keep], 10) for root in (a, b)]
+            check[n][f"B/A of the p10s, {who} first"] = float(p10[1] / p10[0])
+    out["order_check"] = check
     return out
 
 
@@ -174,12 +200,14 @@ def main(argv=None) -> dict:
     roots = [os.path.abspath(r) for r in args.roots]
     caches = [os.environ.get("AB_CACHE_A", "/tmp/nc_ab_a"),
               os.environ.get("AB_CACHE_B", "/tmp/nc_ab_b")]
-    res = {"steps": args.steps, "rounds": args.rounds, "sizes": args.sizes}
+    res = {"steps": args.steps, "rounds": args.rounds, "sizes": args.sizes,
+           "load_average_start": os.getloadavg()}
     if args.rounds:
-        res["wall"] = summarise(wall(roots, args.sizes, args.steps, args.rounds, caches),
-                                args.steps)
+        res["wall"] = summarise(wall(roots, args.sizes, args.steps, args.rounds,
+                                     os.environ.get("AB_CACHE", "/tmp/nc_ab")), args.steps)
     if args.callgrind:
         res["instructions_per_step"] = per_step_instructions(roots, args.sizes, caches)
+    res["load_average_end"] = os.getloadavg()
     print(json.dumps(res, indent=1))
     if args.json:
         with open(args.json, "w") as fh:
