@@ -6,10 +6,11 @@
   over the load, store and floating-point ports and the issue width of the core (``PORTS``,
   per LLVM CPU name), at the clock measured by a dependent chain of additions of known latency.
   No loop can beat it; it ignores latencies, dependences and loop overhead.
-- The practical bound of today's loop structure: every short loop of one step (the fused
-  chain pass per channel and rhs call, the RK4 stages, the combine) timed alone, L1-resident
-  and hot, at 81 nodes; their sum per state is what the step would cost with nothing else
-  (bit law, history, impacts, summaries) and no overlap between loops.
+- The practical bound of today's loop structure: every short loop of one step (the chain
+  pass per channel and rhs call, which also does the RK4 stage work: ``physics.rhs.chain_stage``
+  in the modes of ``numerics.rk4``) timed alone, L1-resident and hot, at 81 nodes; their sum
+  per state is what the step would cost with nothing else (bit law, history, impacts,
+  summaries) and no overlap between loops.
 - L1-resident triad ``a[i] = b[i] + s c[i]`` in numba (2 loads, 1 store of 8 B per element)
   and single-thread DGEMM (numpy matmul of 1000 x 1000, a subprocess with one BLAS thread):
   the machine's streaming and flop rates, reported for scale. The triad rate is not a bound of
@@ -30,22 +31,24 @@ import numba
 import numpy as np
 
 from cpd_sweep.numerics.jit import JIT_FLAGS
-from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
-from cpd_sweep.physics.rhs import chain_acceleration_fused
+from cpd_sweep.numerics.rk4 import RK4_COMBINE, RK4_STAGE, RK4_SUM
+from cpd_sweep.physics.rhs import chain_stage
 
-# Loads, stores and flops per node of one chain channel (2 of the 4 n states) in one call of
-# physics.rhs.rhs, as written (each array element read in the code counts once per read; the
-# vectorised loops read x[i] and x[i + 1] as two separate loads). One fused pass
-# (rhs.chain_acceleration_fused): the element force stays in a register and dx[i] = xd[i]
-# reuses the load of xd[i]:
-#   dx[i] = xd[i]                                          1 store
+# Loads, stores and flops per node of one chain channel (2 of the 4 n states) in one chain
+# pass (physics.rhs.chain_stage), as written (each array element read in the code counts once
+# per read; the vectorised loops read x[i] and x[i + 1] as two separate loads). The element
+# force stays in a register:
 #   f_i = k[i] (x[i+1] - x[i]) + c[i] (xd[i+1] - xd[i])    6 loads, 5 flops
-#   out[i] = (f_i - f_prev + load[i]) inv_m[i]             2 loads, 1 store, 3 flops
-RHS_PER_NODE_CHANNEL = {"loads": 8, "stores": 2, "flops": 8}
-# numerics.rk4, per state: rk4_stage (3 per step) out = y + h k: 2 loads, 1 store, 2 flops;
-# rk4_combine (1 per step) y += c (k1 + 2 (k2 + k3) + k4): 5 loads, 1 store, 6 flops.
-STAGE = {"loads": 2, "stores": 1, "flops": 2}
-COMBINE = {"loads": 5, "stores": 1, "flops": 6}
+#   a_i = (f_i - f_prev + load[i]) inv_m[i]                2 loads, 3 flops
+CHAIN_PER_NODE_CHANNEL = {"loads": 8, "stores": 0, "flops": 8}
+# and the RK4 work of the same pass on the node's 2 states (numerics.rk4.rk4_node), by mode
+# (the displacement rows of k1 and k2 are the velocities of y and of stage 2, not stored):
+#   RK4_STAGE (calls 1, 2)  k's a_i; next = y + h (xd_i, a_i)          2 loads, 3 stores, 4 flops
+#   RK4_SUM (call 3)        k1 + 2 (k2 + k); next = y + h k           5 loads, 4 stores, 10 flops
+#   RK4_COMBINE (call 4)    y += h (k1 + 2 (k2 + k3) + k)              4 loads, 2 stores, 6 flops
+RK4_PER_NODE_CHANNEL = {"stage": {"loads": 2, "stores": 3, "flops": 4},
+                        "sum": {"loads": 5, "stores": 4, "flops": 10},
+                        "combine": {"loads": 4, "stores": 2, "flops": 6}}
 # Per cycle: vector loads, vector stores, vector floating-point operations (add or multiply;
 # fastmath is off, so no FMA), fused-domain uops issued; latency of a dependent FP add
 # (cycles). From the vendors' optimisation manuals (Intel Sunny Cove / Cypress Cove; AMD
@@ -63,9 +66,10 @@ from report import print_and_save  # noqa: E402  (benchmarks/ is on sys.path)
 def step_counts() -> dict:
     """Loads, stores, bytes and flops per state variable per RK4 step (4 rhs calls)."""
     per_state = {}
-    for key in ("loads", "stores", "flops"):
-        rhs = RHS_PER_NODE_CHANNEL[key] / 2.0  # a node-channel holds 2 states
-        per_state[key] = 4 * rhs + 3 * STAGE[key] + COMBINE[key]
+    rk4 = RK4_PER_NODE_CHANNEL
+    for key in ("loads", "stores", "flops"):  # a node-channel holds 2 states
+        per_state[key] = (4 * CHAIN_PER_NODE_CHANNEL[key] + 2 * rk4["stage"][key]
+                          + rk4["sum"][key] + rk4["combine"][key]) / 2.0
     per_state["bytes"] = 8 * (per_state["loads"] + per_state["stores"])
     per_state["note"] = ("O(n) part only; the per-step fixed work (delay lookup x4, history "
                          "record, bit law x4, 3 to 6 sin, summary accumulators) is extra")
@@ -151,9 +155,9 @@ def vector_width() -> dict:
     """Doubles per vector in the compiled chain pass (the kernel's own inner loop, with the
     kernel's flags, compiled here uncached so that its assembly is at hand): 8 if it uses zmm
     registers more than ymm, 4 if ymm, 2 (xmm) otherwise."""
-    fresh = numba.njit(**dict(JIT_FLAGS, cache=False))(_chain_loop.py_func)
+    fresh = numba.njit(**dict(JIT_FLAGS, cache=False))(_stage_loop.py_func)
     a = np.zeros(8)
-    fresh(a, a, a, a, a, a, a, a, 1)
+    fresh(*([a] * 13), 1)
     asm = "\n".join(fresh.inspect_asm().values())
     zmm, ymm = len(re.findall(r"%zmm", asm)), len(re.findall(r"%ymm", asm))
     width = 8 if zmm > ymm else 4 if ymm else 2
@@ -174,52 +178,50 @@ def port_bound(counts: dict, cpu: str, width: int, ghz: float) -> dict:
             "ns_per_state_step": cycles[binding] / ghz}
 
 
-@numba.njit(**JIT_FLAGS)
-def _chain_loop(x, xd, inv_m, k, c, load, out, dx, reps):
-    s = 1.0
+@numba.njit(inline="always", **JIT_FLAGS)
+def _passes(mode, x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps):
+    """``reps`` chain passes of one channel in RK4 ``mode``, flipping the loads' sign."""
+    s = 1e-4
     for _ in range(reps):
-        chain_acceleration_fused(x, xd, inv_m, k, c, load, s, -s, out, dx)
+        chain_stage(x, xd, inv_m, k, c, load, s, -s, load, 0, 0, mode, s, yx, yxd, ax, axd, bx,
+                    bxd, nx, nx)
         s = -s
-    return out[0]
+    return ax[0] + yx[0]
+
+
+# one loop per mode, the mode a constant in each (as at the kernel's call sites)
+@numba.njit(**JIT_FLAGS)
+def _stage_loop(x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps):
+    return _passes(RK4_STAGE, x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps)
 
 
 @numba.njit(**JIT_FLAGS)
-def _stage_loop(out, y, k, reps):
-    h = 1e-4
-    for _ in range(reps):
-        rk4_stage(out, y, h, k)
-        h = -h
-    return out[0]
+def _sum_loop(x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps):
+    return _passes(RK4_SUM, x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps)
 
 
 @numba.njit(**JIT_FLAGS)
-def _combine_loop(y, k1, k2, k3, k4, reps):
-    h = 1e-4
-    for _ in range(reps):
-        rk4_combine(y, h, k1, k2, k3, k4)
-        h = -h
-    return y[0]
+def _combine_loop(x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps):
+    return _passes(RK4_COMBINE, x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps)
 
 
 def isolated_loops(n: int = 81, reps: int = 2_000, repeats: int = 51) -> dict:
     """Each short loop of one RK4 step alone, hot and L1-resident, at ``n`` nodes: ns per call
     (p10 of ``repeats`` short repeats: load slows a repeat, never speeds it) and their sum per
-    state per step, 8 fused chain passes (2 channels x 4 rhs calls), 3 stages and 1 combine:
-    the practical bound of the loop structure."""
+    state per step, 8 chain passes (2 channels x 4 rhs calls: stage, stage, sum, combine): the
+    practical bound of the loop structure."""
     rng = np.random.default_rng(0)
-    v = [rng.uniform(0.5, 1.5, n) for _ in range(6)]
-    out, dx = np.zeros(n), np.zeros(n)
-    y, k = rng.uniform(size=4 * n), [rng.uniform(size=4 * n) for _ in range(4)]
-    stage = np.zeros(4 * n)
-    cases = {"chain pass (one channel)": (_chain_loop, (*v, out, dx)),
-             "rk4 stage": (_stage_loop, (stage, y, k[0])),
-             "rk4 combine": (_combine_loop, (y, *k))}
+    v = [rng.uniform(0.5, 1.5, n) for _ in range(14)]
+    cases = {"chain pass, stage (one channel)": _stage_loop,
+             "chain pass, sum": _sum_loop, "chain pass, combine": _combine_loop}
     ns = {}
-    for name, (fn, args) in cases.items():
+    for name, fn in cases.items():
+        args = [a.copy() for a in v[:13]]
         fn(*args, 10)
         runs = [_timed(fn, *args, reps) for _ in range(repeats)]
         ns[name] = float(np.percentile(runs, 10)) / reps * 1e9
-    per_step = 8 * ns["chain pass (one channel)"] + 3 * ns["rk4 stage"] + ns["rk4 combine"]
+    per_step = 2 * (2 * ns["chain pass, stage (one channel)"] + ns["chain pass, sum"]
+                    + ns["chain pass, combine"])
     return {"nodes": n, "ns_per_call": ns, "ns_per_step": per_step,
             "ns_per_state_step": per_step / (4 * n)}
 

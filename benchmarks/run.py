@@ -251,8 +251,8 @@ def report(res: dict) -> str:
                 f"- Practical bound of the loop structure: the loops of one step timed alone at "
                 f"{lp['nodes']} nodes (ns per call: "
                 + ", ".join(f"{k} {v:.0f}" for k, v in lp["ns_per_call"].items())
-                + f"; 8 chain passes + 3 stages + 1 combine = {lp['ns_per_step']:.0f} ns per "
-                f"step): **{loops:.2f} ns/state/step**.",
+                + "; 8 chain passes (per channel 2 stage, 1 sum, 1 combine) = "
+                f"{lp['ns_per_step']:.0f} ns per step): **{loops:.2f} ns/state/step**.",
                 f"- For scale: L1 triad (numba, {tr['kib']:.0f} KiB) {tr['bytes_per_s'] / 1e9:.0f}"
                 f" GB/s; DGEMM 1 thread n={dg['n']}: {dg['flops_per_s'] / 1e9:.1f} GFlop/s "
                 f"({bd['flop_rate_bound_ns_per_state_step']:.2f} ns/state/step at that rate)."]

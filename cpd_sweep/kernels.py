@@ -12,12 +12,12 @@ import numpy as np
 from cpd_sweep.numerics.accumulate import acc_finalize, acc_reset, acc_update
 from cpd_sweep.numerics.history import history_record
 from cpd_sweep.numerics.jit import njit, njit_loop
-from cpd_sweep.numerics.rk4 import rk4_combine, rk4_stage
+from cpd_sweep.numerics.rk4 import RK4_COMBINE, RK4_STAGE, RK4_SUM
 from cpd_sweep.numerics.slow import slow_samples
 from cpd_sweep.physics.impact import impact_loads
 from cpd_sweep.physics.layout import (D_DOC, D_HOOK, D_SURFACE_TORQUE, D_TAU, D_TOB, D_WOB,
                                       N_DIAG)
-from cpd_sweep.physics.rhs import blade_sector, chain_rows, rhs, state_views
+from cpd_sweep.physics.rhs import blade_sector, chain_rows, rhs_rk4, state_views
 
 STATUS_OK, STATUS_NON_FINITE = 0, 1
 # A bit state beyond this magnitude (SI) counts as non-finite: the run has diverged, and the
@@ -59,8 +59,11 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
     chain : (N_CHAIN_ROWS, n) float64 chain table
     y : (4 n,) float64 initial state, overwritten with the final state
     hist, meta : delay history (``numerics.history``), initialised
-    work : (6, max(4 n, n + N_DIAG)) float64 scratch (RK4 stages, stage state; row 5: unused
-        for the first n (the fused chain loop needs no element-force row), then diagnostics)
+    work : (6, max(4 n, n + N_DIAG)) float64 scratch (rows 0-1: k1 (then k1 + 2 (k2 + k3))
+        and k2, of which only the acceleration blocks are written until the sum; rows 2-3:
+        the stage states, each written by the pass before the one that reads it (the chain
+        passes do the RK4 stage work, ``numerics.rk4.rk4_node``); row 4 unused; row 5: unused
+        for the first n, then diagnostics)
     trace : (N_TRACES, n_out) float64, filled at every step ``k`` with ``step0 + k`` a multiple
         of ``stride`` (n_out may be 0); step ``k`` is at ``t = t0 + (step0 + k) dt``
     acc : (acc_length(slow_samples(omega_impact, Fa, Ft, dt)),) float64 accumulator scratch
@@ -70,15 +73,17 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
     """
     n = chain.shape[1]
     b = n - 1
-    k1, k2, k3, k4, stage = work[0], work[1], work[2], work[3], work[4]
+    k1 = work[0]
     diag = work[5, n:n + N_DIAG]
     # views made once: the step loop must create none (each costs reference counting)
     rows = chain_rows(chain)
-    y_v, stage_v = state_views(y, n), state_views(stage, n)
-    k1_v, k2_v, k3_v, k4_v = (state_views(k1, n), state_views(k2, n), state_views(k3, n),
-                              state_views(k4, n))
+    y_v, k1_v, k2_v = state_views(y, n), state_views(k1, n), state_views(work[1], n)
+    stage_a, stage_b = state_views(work[2], n), state_views(work[3], n)
+    # k2 for the sum: its displacement rows are the velocity rows of the state call 2 read
+    k2_sum = (stage_b[1], k2_v[1], stage_b[3], k2_v[3])
     # run constants, read once (the record's fields are memory the loop's stores may alias)
     dt, half = p.dt, 0.5 * p.dt
+    sixth = dt / 6.0
     t0, step0, stride, n_transient = p.t0, p.step0, p.stride, p.n_transient
     omega0, stick_threshold = p.Omega0, p.stick_threshold
     sector = blade_sector(p)
@@ -99,7 +104,9 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
         recorded = step == next_record and col < n_out
         # the impact loads once per distinct time of the step (t, t + dt/2, t + dt)
         fa, ft = impact_loads(p, t)
-        rhs(t, y_v, k1_v, p, rows, hist, meta, diag, fa, ft, sector, recorded)
+        # k1, and the stage state y + dt/2 k1 in the same chain passes
+        rhs_rk4(t, y_v, p, rows, hist, meta, diag, fa, ft, sector, recorded, RK4_STAGE, half,
+                y_v, k1_v, k2_v, stage_b)
         if recorded:
             _record(trace, col, t, y, k1, diag, n)
             col += 1
@@ -112,16 +119,15 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
             break
         t_half = t + half
         fa, ft = impact_loads(p, t_half)
-        rk4_stage(stage, y, half, k1)
-        rhs(t_half, stage_v, k2_v, p, rows, hist, meta, diag, fa, ft, sector, False)
-        rk4_stage(stage, y, half, k2)
-        rhs(t_half, stage_v, k3_v, p, rows, hist, meta, diag, fa, ft, sector, False)
+        rhs_rk4(t_half, stage_b, p, rows, hist, meta, diag, fa, ft, sector, False, RK4_STAGE,
+                half, y_v, k2_v, k2_v, stage_a)  # k2; y + dt/2 k2
+        rhs_rk4(t_half, stage_a, p, rows, hist, meta, diag, fa, ft, sector, False, RK4_SUM, dt,
+                y_v, k1_v, k2_sum, stage_b)  # k3; k1 + 2 (k2 + k3); y + dt k3
         t_end = t + dt
         fa, ft = impact_loads(p, t_end)
-        rk4_stage(stage, y, dt, k3)
-        rhs(t_end, stage_v, k4_v, p, rows, hist, meta, diag, fa, ft, sector, False)
         th0, om0, u0, v0 = y[2 * n + b], y[3 * n + b], y[b], y[n + b]
-        rk4_combine(y, dt, k1, k2, k3, k4)
+        rhs_rk4(t_end, stage_b, p, rows, hist, meta, diag, fa, ft, sector, False, RK4_COMBINE,
+                sixth, y_v, k1_v, k1_v, k1_v)  # k4; y += dt/6 (k1 + 2 (k2 + k3) + k4)
         if not (abs(y[b]) < BLOW_UP and abs(y[n + b]) < BLOW_UP
                 and abs(y[2 * n + b]) < BLOW_UP and abs(y[3 * n + b]) < BLOW_UP):
             status = STATUS_NON_FINITE

@@ -106,13 +106,17 @@ def slow_update(acc, o, t, w):
         lo = int(acc[o + _L])
         ring = o + N_SLOW
         size = lo + 2
-        acc[ring + i % size] = x
+        k = i % size  # the ring slot of sample i (one integer division per sample)
+        acc[ring + k] = x
         comp_add(acc, o + _SUM, x)
         if i < lo + 1:
             return
-        x_out = acc[ring + (i - lo - 1) % size]
+        # samples i - L - 1 and i - L: slots (i + 1) % size and (i + 2) % size, as size = L + 2
+        k_out = k + 1 if k + 1 < size else 0
+        k_l = k_out + 1 if k_out + 1 < size else 0
+        x_out = acc[ring + k_out]
         comp_add(acc, o + _SUM, -x_out)  # the sum now holds samples i - L .. i
-        x_l = acc[ring + (i - lo) % size]
+        x_l = acc[ring + k_l]
         r = acc[o + _R]
         y = acc[o + _W0] + (comp_total(acc, o + _SUM) - 0.5 * (x_l + x)
                             + r * ((1.0 - 0.5 * r) * x_l + 0.5 * r * x_out)) / m

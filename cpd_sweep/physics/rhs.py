@@ -31,13 +31,16 @@ Cost (benchmarks/README.md, profile): :func:`rhs` takes the impact loads and the
 ``2 pi / N`` from its caller, which evaluates the loads once per distinct time of a step
 (``physics.impact.impact_loads``) and the sector once per run; ``tau`` (the history's time
 row) is interpolated only when asked for (``want_tau``, the recorded steps); each chain
-channel is one fused pass (:func:`chain_acceleration_fused`). :func:`rhs_at` is the plain
-call that does all of it itself, bit for bit the same.
+channel is one pass (:func:`chain_stage`) that also does the RK4 work of its stage
+(``numerics.rk4.rk4_node``: the next stage state, the running sum, or the accepted step), so
+an RK4 step makes 8 passes over the chain instead of 8 + 3 stage loops + 1 combine.
+:func:`rhs_at` is the plain call that does all of it itself, bit for bit the same.
 """
 import math
 
 from cpd_sweep.numerics.history import history_deepest_cell, history_time
 from cpd_sweep.numerics.jit import njit_inline
+from cpd_sweep.numerics.rk4 import RK4_DERIV, rk4_node
 from cpd_sweep.physics.bit_rock import (bit_rock_loads, contact_factor, karnopp_direction,
                                         set_valued_contact)
 from cpd_sweep.physics.impact import impact_loads
@@ -94,6 +97,55 @@ def add_drag(xd, inv_m, drag, out):
 
 
 @njit_inline
+def _chain_stage(x, xd, inv_m, k, c, load, top_load, bit_load, drag, drag_on, mode, h, yx, yxd,
+                 ax, axd, bx, bxd, nx, nxd):
+    """:func:`chain_acceleration_fused` plus :func:`add_drag` (if ``drag_on``), each node's
+    acceleration handed to ``numerics.rk4.rk4_node`` as soon as it is known (the RK4 work of
+    ``mode`` and ``h`` on the rows ``yx .. nxd``), in the same pass; bit for bit the two
+    passes and the stage loop."""
+    n = x.size
+    if n == 1:
+        a = (top_load + bit_load + load[0]) * inv_m[0]
+        if drag_on:
+            a -= drag[0] * xd[0] * inv_m[0]
+        rk4_node(mode, h, 0, xd[0], a, yx, yxd, ax, axd, bx, bxd, nx, nxd)
+        return
+    f_prev = k[0] * (x[1] - x[0]) + c[0] * (xd[1] - xd[0])
+    a = (f_prev + top_load + load[0]) * inv_m[0]
+    if drag_on:
+        a -= drag[0] * xd[0] * inv_m[0]
+    rk4_node(mode, h, 0, xd[0], a, yx, yxd, ax, axd, bx, bxd, nx, nxd)
+    for i in range(1, n - 1):
+        f_i = k[i] * (x[i + 1] - x[i]) + c[i] * (xd[i + 1] - xd[i])
+        a = (f_i - f_prev + load[i]) * inv_m[i]
+        if drag_on:
+            a -= drag[i] * xd[i] * inv_m[i]
+        rk4_node(mode, h, i, xd[i], a, yx, yxd, ax, axd, bx, bxd, nx, nxd)
+        f_prev = f_i
+    a = (bit_load - f_prev + load[n - 1]) * inv_m[n - 1]
+    if drag_on:
+        a -= drag[n - 1] * xd[n - 1] * inv_m[n - 1]
+    rk4_node(mode, h, n - 1, xd[n - 1], a, yx, yxd, ax, axd, bx, bxd, nx, nxd)
+
+
+@njit_inline
+def chain_stage(x, xd, inv_m, k, c, load, top_load, bit_load, drag, drag_on, imposed, mode, h,
+                yx, yxd, ax, axd, bx, bxd, nx, nxd):
+    """One channel's derivative ``(xd, a)`` and its RK4 work in one pass (``rk4_node``, mode
+    ``mode``): an imposed channel has ``a = 0``; else :func:`_chain_stage`, with and without
+    drag as two loops (the flag a constant in each, so neither loop tests it)."""
+    if imposed == 1:
+        for i in range(x.size):
+            rk4_node(mode, h, i, xd[i], 0.0, yx, yxd, ax, axd, bx, bxd, nx, nxd)
+    elif drag_on == 1:
+        _chain_stage(x, xd, inv_m, k, c, load, top_load, bit_load, drag, True, mode, h, yx, yxd,
+                     ax, axd, bx, bxd, nx, nxd)
+    else:
+        _chain_stage(x, xd, inv_m, k, c, load, top_load, bit_load, drag, False, mode, h, yx,
+                     yxd, ax, axd, bx, bxd, nx, nxd)
+
+
+@njit_inline
 def bit_applied_load(th, om, k, c, drag, drag_on, top_load, ft):
     """Torque [N m] (or, given the axial channel, force [N]) on the bit node from everything
     but the rock: the element above it (or, for a one-node chain, the top drive ``top_load``),
@@ -146,8 +198,17 @@ def rhs(t, x, dx, p, rows, hist, meta, diag, fa, ft, sector, want_tau):
     (``physics.impact.impact_loads``), ``sector`` is :func:`blade_sector`. Writes the weight
     and torque on bit, depth of cut, hook load and surface torque into ``diag``, and the
     delay ``tau`` [s] if ``want_tau`` (else ``diag[D_TAU]`` keeps its value)."""
+    rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_tau, RK4_DERIV, 0.0, dx, dx,
+            dx, dx)
+
+
+@njit_inline
+def rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_tau, mode, h, y, ka, kb, nxt):
+    """:func:`rhs` at ``x`` with the RK4 work of one stage done in the same chain passes
+    (``numerics.rk4.rk4_node``, ``mode`` and ``h`` [s]; ``y``, ``ka``, ``kb``, ``nxt``:
+    :func:`state_views` tuples of the accepted state, the two derivative rows and the next
+    stage state). With ``RK4_DERIV`` it is :func:`rhs` with ``dx = ka``."""
     u, v, th, om = x
-    du, dv, dth, dom = dx
     n = u.size
     b = n - 1
     # the surface under the bit: the previous blade's path (the paper's rule, passes = 1) or
@@ -193,22 +254,10 @@ def rhs(t, x, dx, p, rows, hist, meta, diag, fa, ft, sector, want_tau):
     diag[D_HOOK] = hook
     diag[D_SURFACE_TORQUE] = surface_torque
 
-    if p.axial_imposed == 1:
-        for i in range(n):
-            du[i] = v[i]
-            dv[i] = 0.0
-    else:
-        chain_acceleration_fused(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL],
-                                 rows[ROW_WEIGHT], -hook, fa - wob, dv, du)
-        if p.drag == 1:
-            add_drag(v, rows[ROW_INV_MASS], rows[ROW_DRAG_AXIAL], dv)
-    if p.torsional_imposed == 1:
-        for i in range(n):
-            dth[i] = om[i]
-            dom[i] = 0.0
-    else:
-        chain_acceleration_fused(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION],
-                                 rows[ROW_C_TORSION], rows[ROW_ZERO], surface_torque, ft - tob,
-                                 dom, dth)
-        if p.drag == 1:
-            add_drag(om, rows[ROW_INV_INERTIA], rows[ROW_DRAG_TORSION], dom)
+    chain_stage(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL], rows[ROW_WEIGHT],
+                -hook, fa - wob, rows[ROW_DRAG_AXIAL], p.drag, p.axial_imposed, mode, h, y[0],
+                y[1], ka[0], ka[1], kb[0], kb[1], nxt[0], nxt[1])
+    chain_stage(th, om, rows[ROW_INV_INERTIA], rows[ROW_K_TORSION], rows[ROW_C_TORSION],
+                rows[ROW_ZERO], surface_torque, ft - tob, rows[ROW_DRAG_TORSION], p.drag,
+                p.torsional_imposed, mode, h, y[2], y[3], ka[2], ka[3], kb[2], kb[3], nxt[2],
+                nxt[3])

@@ -52,4 +52,4 @@ def test_batched_prototype_reproduces_per_point_layout():
 def test_step_counts():
     from bench_limits import step_counts
     c = step_counts()
-    assert (c["loads"], c["stores"], c["bytes"], c["flops"]) == (27, 8, 280, 28)
+    assert (c["loads"], c["stores"], c["bytes"], c["flops"]) == (22.5, 6, 228, 28)

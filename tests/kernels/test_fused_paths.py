@@ -1,7 +1,8 @@
 """The kernel's fast paths (issue 17, item 1) against the straightforward code they replace, bit
-for bit: the fused chain pass against the two-pass ``chain_acceleration``, the impact loads
-evaluated once per time against ``impact_load`` per channel, and the delay ``tau`` computed
-only on recorded steps against a run that records every step."""
+for bit: the fused chain pass against the two-pass ``chain_acceleration``, an RK4 step whose
+chain passes do the stage work (``chain_stage``) against the separate stage and combine
+loops, the impact loads evaluated once per time against ``impact_load`` per channel, and the
+delay ``tau`` computed only on recorded steps against a run that records every step."""
 import math
 
 import numpy as np
@@ -12,7 +13,10 @@ from cpd_sweep.model.point import run_point, run_record
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.physics.impact import impact_envelope, impact_load, impact_loads
 from cpd_sweep.physics.layout import TRACE_NAMES
-from cpd_sweep.physics.rhs import chain_acceleration, chain_acceleration_fused
+from cpd_sweep.numerics.rk4 import (RK4_COMBINE, RK4_DERIV, RK4_STAGE, RK4_SUM, rk4_combine,
+                                    rk4_stage)
+from cpd_sweep.physics.rhs import (add_drag, chain_acceleration, chain_acceleration_fused,
+                                   chain_stage)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 81])
@@ -28,6 +32,64 @@ def test_fused_chain_pass_equals_the_two_pass_chain(n):
     chain_acceleration_fused(x, xd, inv_m, k, c, load, top, bit, out, dx)
     assert np.array_equal(out, ref)
     assert np.array_equal(dx, xd)
+
+
+def _chain(n, seed):
+    rng = np.random.default_rng(seed)
+    inv_m, load, drag = (rng.uniform(0.5, 2.0, n) for _ in range(3))
+    k, c = rng.uniform(1e3, 1e5, n), rng.uniform(1.0, 1e2, n)
+    k[-1] = c[-1] = 0.0  # element rows hold 0 in the last column (layout)
+    return inv_m, k, c, load, drag, rng.normal(size=2 * n)
+
+
+def _derivative(y, rows, loads, drag_on, imposed):
+    """``(xd, a)`` of one channel at ``y = (x, xd)`` the plain way: fused pass, then drag."""
+    n = y.size // 2
+    inv_m, k, c, load, drag = rows
+    out = np.zeros(2 * n)
+    if imposed:
+        out[:n] = y[n:]
+        return out
+    chain_acceleration_fused(y[:n], y[n:], inv_m, k, c, load, *loads, out[n:], out[:n])
+    if drag_on:
+        add_drag(y[n:], inv_m, drag, out[n:])
+    return out
+
+
+@pytest.mark.parametrize("imposed", [0, 1])
+@pytest.mark.parametrize("drag_on", [0, 1])
+@pytest.mark.parametrize("n", [1, 2, 3, 81])
+def test_rk4_step_in_the_chain_passes_equals_the_separate_loops(n, drag_on, imposed):
+    """One RK4 step of a channel: four ``chain_stage`` passes (stage 1-2, sum, combine) give
+    the state of ``rk4_stage`` x 3 and ``rk4_combine`` around the plain derivative, bit for
+    bit, and ``RK4_DERIV`` gives the derivative itself."""
+    *rows, y0 = _chain(n, 10 * n + 2 * drag_on + imposed)
+    loads, h = (0.3, -0.7), 1e-3
+    # the classic step
+    y, stage, ks = y0.copy(), np.zeros(2 * n), []
+    for i, step in enumerate((0.5 * h, 0.5 * h, h, None)):
+        ks.append(_derivative(y if i == 0 else stage, rows, loads, drag_on, imposed))
+        if step is not None:
+            rk4_stage(stage, y, step, ks[-1])
+    rk4_combine(y, h, *ks)
+    # the fused passes (x is the state the pass reads; the rows as kernels.integrate uses them)
+    yf, k1, k2 = y0.copy(), np.full(2 * n, np.nan), np.full(2 * n, np.nan)
+    sa, sb = np.full(2 * n, np.nan), np.full(2 * n, np.nan)
+
+    def fused(x, mode, step, ka, kb, nxt):  # kb: k_b's (displacement, velocity) rows
+        chain_stage(x[:n], x[n:], *rows[:4], *loads, rows[4], drag_on, imposed, mode, step,
+                    yf[:n], yf[n:], ka[:n], ka[n:], *kb, nxt[:n], nxt[n:])
+
+    fused(yf, RK4_STAGE, 0.5 * h, k1, (k2[:n], k2[n:]), sb)
+    assert np.array_equal(k1[n:], ks[0][n:])  # of k1 and k2 only the accelerations
+    fused(sb, RK4_STAGE, 0.5 * h, k2, (k2[:n], k2[n:]), sa)
+    assert np.array_equal(k2[n:], ks[1][n:])
+    fused(sa, RK4_SUM, h, k1, (sb[n:], k2[n:]), sb)  # k2's displacement row: sb's velocity
+    fused(sb, RK4_COMBINE, h / 6.0, k1, (k1[:n], k1[n:]), k1)
+    assert np.array_equal(yf, y)
+    dx = np.full(2 * n, np.nan)
+    fused(y0, RK4_DERIV, 0.0, dx, (dx[:n], dx[n:]), dx)
+    assert np.array_equal(dx, ks[0])
 
 
 def _record(**overrides):
