@@ -180,11 +180,13 @@ def port_bound(counts: dict, cpu: str, width: int, ghz: float) -> dict:
 
 @numba.njit(inline="always", **JIT_FLAGS)
 def _passes(mode, x, xd, inv_m, k, c, load, yx, yxd, ax, axd, bx, bxd, nx, reps):
-    """``reps`` chain passes of one channel in RK4 ``mode``, flipping the loads' sign."""
+    """``reps`` chain passes of one channel in RK4 ``mode``, flipping the loads' sign; the
+    next stage's velocity row is ``bx`` (as in the kernel's sum pass, where k2's
+    displacement row is the velocity row it overwrites)."""
     s = 1e-4
     for _ in range(reps):
         chain_stage(x, xd, inv_m, k, c, load, s, -s, load, 0, 0, mode, s, yx, yxd, ax, axd, bx,
-                    bxd, nx, nx)
+                    bxd, nx, bx)
         s = -s
     return ax[0] + yx[0]
 

@@ -2,7 +2,7 @@
 alone in a hot loop, times its calls per step, beside the whole step on a one-node string (the
 fixed part) and the part per node (81-node step minus the one-node step, over 80).
 
-    python benchmarks/profile_parts.py [--repeats 31] [--json FILE]
+    python benchmarks/profile_parts.py [--repeats 31] [--steps 5000] [--json FILE]
 
 Parts and calls per step: the impact loads (3: once per distinct time, ``impact_loads``), the
 delay lookup (4: one per rhs call, ``history_deepest_cell``), the history record (1), the
@@ -144,9 +144,11 @@ def table(prof: dict) -> str:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=31)
+    ap.add_argument("--steps", type=int, default=5000,
+                    help="steps per timed kernel call (fewer: a call less often preempted)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    prof = profile(args.repeats)
+    prof = profile(args.repeats, steps=args.steps)
     print(table(prof))
     return print_and_save(prof, args.json)
 

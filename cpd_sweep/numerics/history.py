@@ -43,9 +43,8 @@ def hermite(y0, dy0, y1, dy1, h, s):
 
 
 @njit
-def hermite_root_slope(x0, dx0, x1, dx1, h, target):
-    """``(s, dx/ds)`` in [0, 1] with Hermite ``x(s h) = target``, given ``x0 < target <= x1``,
-    and the slope there (the one of :func:`hermite` at that ``s``: the last Newton iterate's).
+def hermite_root(x0, dx0, x1, dx1, h, target):
+    """``s`` in [0, 1] with Hermite ``x(s h) = target``, given ``x0 < target <= x1``.
 
     Newton's method safeguarded by bisection, so it converges even where ``x`` is not monotone.
     """
@@ -56,7 +55,7 @@ def hermite_root_slope(x0, dx0, x1, dx1, h, target):
         x, dxds = hermite(x0, dx0, x1, dx1, h, s)
         f = x - target
         if abs(f) <= tol:
-            return s, dxds
+            return s
         if f < 0.0:
             lo = s
         else:
@@ -65,15 +64,9 @@ def hermite_root_slope(x0, dx0, x1, dx1, h, target):
         if not (lo <= s_new <= hi):  # Newton left the bracket: bisect instead
             s_new = 0.5 * (lo + hi)
         if s_new == s:
-            return s, dxds
+            return s
         s = s_new
-    return s, hermite(x0, dx0, x1, dx1, h, s)[1]
-
-
-@njit
-def hermite_root(x0, dx0, x1, dx1, h, target):
-    """``s`` of :func:`hermite_root_slope`."""
-    return hermite_root_slope(x0, dx0, x1, dx1, h, target)[0]
+    return s
 
 
 def ring_size(span: float, dphi: float) -> int:
@@ -117,7 +110,8 @@ def history_record(hist, meta, t0, h, th0, om0, u0, v0, th1, om1, u1, v1):
         return
     j = int(meta[M_J_FRONT]) + 1
     while j * dphi <= th1:
-        s, dth_ds = hermite_root_slope(th0, om0, th1, om1, h, j * dphi)
+        s = hermite_root(th0, om0, th1, om1, h, j * dphi)
+        _, dth_ds = hermite(th0, om0, th1, om1, h, s)
         u, du_ds = hermite(u0, v0, u1, v1, h, s)
         k = j & (m - 1)
         hist[H_U, k] = u

@@ -102,26 +102,20 @@ def _chain_stage(x, xd, inv_m, k, c, load, top_load, bit_load, drag, drag_on, mo
     """:func:`chain_acceleration_fused` plus :func:`add_drag` (if ``drag_on``), each node's
     acceleration handed to ``numerics.rk4.rk4_node`` as soon as it is known (the RK4 work of
     ``mode`` and ``h`` on the rows ``yx .. nxd``), in the same pass; bit for bit the two
-    passes and the stage loop."""
+    passes and the stage loop. Node 0 is in the loop: with ``-top_load`` as the force of the
+    element above it, its balance ``(f_0 - (-top_load)) + load_0`` is ``(f_0 + top_load) +
+    load_0`` exactly (IEEE ``x - (-y)`` is ``x + y``), so only the bit node is peeled and the
+    vector loop's scalar tail is ``(n - 1) mod width`` nodes (none at 81 nodes, 8 wide)."""
     n = x.size
-    if n == 1:
-        a = (top_load + bit_load + load[0]) * inv_m[0]
-        if drag_on:
-            a -= drag[0] * xd[0] * inv_m[0]
-        rk4_node(mode, h, 0, xd[0], a, yx, yxd, ax, axd, bx, bxd, nx, nxd)
-        return
-    f_prev = k[0] * (x[1] - x[0]) + c[0] * (xd[1] - xd[0])
-    a = (f_prev + top_load + load[0]) * inv_m[0]
-    if drag_on:
-        a -= drag[0] * xd[0] * inv_m[0]
-    rk4_node(mode, h, 0, xd[0], a, yx, yxd, ax, axd, bx, bxd, nx, nxd)
-    for i in range(1, n - 1):
+    f_prev = -top_load
+    for i in range(n - 1):
         f_i = k[i] * (x[i + 1] - x[i]) + c[i] * (xd[i + 1] - xd[i])
         a = (f_i - f_prev + load[i]) * inv_m[i]
         if drag_on:
             a -= drag[i] * xd[i] * inv_m[i]
         rk4_node(mode, h, i, xd[i], a, yx, yxd, ax, axd, bx, bxd, nx, nxd)
         f_prev = f_i
+    # the bit node (alone, n = 1: (bit_load + top_load) + load_0, as top_load + bit_load)
     a = (bit_load - f_prev + load[n - 1]) * inv_m[n - 1]
     if drag_on:
         a -= drag[n - 1] * xd[n - 1] * inv_m[n - 1]
