@@ -154,13 +154,14 @@ def _timed(fn, *args):
 def vector_width() -> dict:
     """Doubles per vector in the compiled chain pass (the kernel's own inner loop, with the
     kernel's flags, compiled here uncached so that its assembly is at hand): 8 if it uses zmm
-    registers more than ymm, 4 if ymm, 2 (xmm) otherwise."""
+    registers at all, 4 if ymm, 2 (xmm) otherwise (the Python wrapper moves its arguments in
+    ymm registers whatever the loop uses, so the counts are not compared)."""
     fresh = numba.njit(**dict(JIT_FLAGS, cache=False))(_stage_loop.py_func)
     a = np.zeros(8)
     fresh(*([a] * 13), 1)
     asm = "\n".join(fresh.inspect_asm().values())
     zmm, ymm = len(re.findall(r"%zmm", asm)), len(re.findall(r"%ymm", asm))
-    width = 8 if zmm > ymm else 4 if ymm else 2
+    width = 8 if zmm else 4 if ymm else 2
     return {"doubles": width, "zmm_uses": zmm, "ymm_uses": ymm}
 
 
