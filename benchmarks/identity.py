@@ -8,7 +8,7 @@ public ``run_point`` and save (or compare) every trace, summary and final state.
 one. The cases cover the switches a kernel change can reach: the benchmark's impact case
 (contact switch firing), stick-slip without and with the Karnopp law, distinct and equal
 impact phases, every waveform, an impact schedule, the deepest-cut rule, mud drag, imposed
-channels and a one-node string.
+channels, a one-node string and the massless bit.
 """
 from __future__ import annotations
 
@@ -48,6 +48,12 @@ CASES = {  # name: (preset, overrides, t_end s)
     "axial_imposed": ("paper", dict(IMPACT, axial_motion="imposed"), 0.5),
     "torsional_imposed": ("paper", dict(IMPACT, torsional_motion="imposed"), 0.5),
     "one_node": (None, dict(IMPACT, **ONE_NODE), 1.0),
+    "massless_rest": ("paper", {"initial_state": "rest", "bit_model": "massless",
+                                "axial_contact": "set_valued", "static_friction": "karnopp"},
+                      4.0),
+    "massless_impact": ("paper", {"bit_model": "massless", "axial_contact": "set_valued",
+                                  "static_friction": "karnopp", "axial_impact_amplitude": 3e4,
+                                  "torsional_impact_amplitude": 2e3}, 1.0),
 }
 
 
