@@ -261,7 +261,7 @@ def full_case(quick: bool, ours_rows: list[dict], rtol: float) -> dict:
 
 
 def auto_dt(case, n):
-    """The step ``Solver(dt="auto")`` chooses for ``case`` at ``n`` nodes."""
+    """The step ``Solver(dt="stable")`` chooses for ``case`` at ``n`` nodes."""
     from bench_kernel import ELEMENT_LENGTHS
 
     from cpd_sweep.model.chain import build_chain
@@ -269,7 +269,7 @@ def auto_dt(case, n):
     from cpd_sweep.model.point import resolve_dt
     from cpd_sweep.model.solver import Solver
     p = make_params(dict(case, element_length=ELEMENT_LENGTHS[n]))
-    return resolve_dt(p, build_chain(p), Solver(dt="auto", t_end=1.0))
+    return resolve_dt(p, build_chain(p), Solver(dt="stable", t_end=1.0))
 
 
 def matched_rtol(study: dict, method: str = "solve_ivp RK45", ours: str = "dt=0.001"):

@@ -1,7 +1,7 @@
 """Scaling of the public entry point ``cpd_sweep.model.point.run_point``.
 
 - Element length: the cost of a fixed simulated time as the elements shrink, with
-  ``Solver(dt="auto")``: nodes, the chosen step, the set-up (RK4 stability limit by
+  ``Solver(dt="stable")``: nodes, the chosen step, the set-up (RK4 stability limit by
   eigen-analysis) and the kernel, timed apart. Expected: kernel cost ~ nodes / dt ~ L^-2.
 - Memory per point in summary-only mode (``Output(stride=0)``) for two run lengths: peak of
   Python allocations (tracemalloc, numpy included) during ``run_point`` and the rise of the
@@ -84,7 +84,7 @@ def _child(argv: list[str]) -> dict:
         length, t_end = float(argv[1]), float(argv[2])
         p = make_params(dict(CASE, element_length=length))
         chain = build_chain(p)
-        solver = Solver(dt="auto", t_end=t_end)
+        solver = Solver(dt="stable", t_end=t_end)
         dt = resolve_dt(p, chain, solver)
         run_point(p, Solver(dt=dt, t_end=10 * dt), Output(stride=0))  # load the kernels
         start = time.perf_counter()

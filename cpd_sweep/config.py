@@ -10,7 +10,7 @@ A case file (one run)::
     [params]                   # overrides, SI units (see params.SCHEMA for every key)
     axial_impact_amplitude = 5e3
 
-    [solver]                   # dt (s or "auto"), t_end, t_transient, dt_safety, ...
+    [solver]                   # dt (s, "auto" or "stable"), tolerance, t_end, ...
     [output]                   # stride
     [severity]                 # optional: a grading table shaped like
                                # cpd_sweep/data/severity_table.toml's [severity]
@@ -32,7 +32,7 @@ from pathlib import Path
 from cpd_sweep.model.grading import SeverityTable, load_table
 from cpd_sweep.model.params import Params, check_keys, check_table, make_params, suggest
 from cpd_sweep.model.point import check_start
-from cpd_sweep.model.solver import Output, Solver, check_output, check_solver
+from cpd_sweep.model.solver import Output, Solver, check_output, check_solver, chosen_step
 from cpd_sweep.model.state import read_state
 
 
@@ -93,11 +93,11 @@ def make_solver(table: dict, prefix: str = "solver.") -> Solver:
     names = [f.name for f in dataclasses.fields(Solver)]
     check_keys(table, names, prefix)
     for key, val in table.items():
-        if key == "dt" and val == "auto":
+        if key == "dt" and chosen_step(val):
             continue
         if isinstance(val, bool) or not isinstance(val, (int, float)):
             raise ValueError(f"{prefix}{key} = {val!r}: must be a number"
-                             + (' or "auto"' if key == "dt" else ""))
+                             + (' or "auto" or "stable"' if key == "dt" else ""))
     solver = Solver(**{k: (v if isinstance(v, str) else float(v)) for k, v in table.items()})
     check_solver(solver)
     return solver

@@ -111,6 +111,24 @@ def provenance_attrs() -> dict:
     }
 
 
+def step_choice_variables(choice, solver) -> dict:
+    """0-d variables of how ``dt = "auto"`` chose the step (``model.autodt``; none for a fixed
+    or "stable" step, so those files are unchanged): the step [s] and its estimated largest
+    relative summary error [1], with the tolerance, the limiting summary and the pilot."""
+    if choice is None:
+        return {}
+    text = choice.describe(solver.tolerance)
+    return {
+        "time_step": ((), choice.dt, {"units": "s", "long_name": "RK4 time step chosen by "
+                                      "dt = auto", "comment": text}),
+        "time_step_error_estimate": ((), choice.estimate, {
+            "units": "1", "long_name": "estimated largest relative error of the judged "
+                      "summaries at the chosen time step (pilot, Richardson)",
+            "tolerance": solver.tolerance, "limiting_summary": choice.limiting,
+            "observed_order": choice.order, "tolerance_met": int(choice.met)}),
+    }
+
+
 def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
                 case_text: str = "", severity=None, start_source: str = "",
                 history: str = "") -> xr.Dataset:
@@ -140,6 +158,7 @@ def run_dataset(result, params, solver, output, *, title: str = "cpd_sweep run",
         data[name] = ((), np.int8(value), attrs)
     data["status"] = ((), np.int8(result.status), STATUS_ATTRS)
     data["numerical_chatter"] = ((), np.int8(chatter_flag(result)), CHATTER_ATTRS)
+    data.update(step_choice_variables(result.step_choice, solver))
     coords = {"time": ("time", time, TIME_ATTRS),
               **window_coords(float(solver.t_transient), float(solver.t_end))}
     if result.final_state is not None:

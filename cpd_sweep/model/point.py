@@ -10,12 +10,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from cpd_sweep import kernels
+from cpd_sweep.model.autodt import AutoStep, choose_step
 from cpd_sweep.model.chain import Chain, build_chain, buoyancy_factor
 from cpd_sweep.model.chatter import chatter_warning
 from cpd_sweep.model.initial import initial_state
 from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.options import has_drag
-from cpd_sweep.model.solver import Output, Solver, Status, check_output, check_solver, check_steps
+from cpd_sweep.model.solver import (
+    Output,
+    Solver,
+    Status,
+    check_output,
+    check_solver,
+    check_steps,
+    chosen_step,
+)
 from cpd_sweep.model.stability import stability_limit
 from cpd_sweep.model.state import (
     State,
@@ -65,6 +74,7 @@ class RunResult:
     n_nodes: int
     final_state: State | None = None  # what a later run can start from (``state``)
     warnings: tuple = ()  # what a caller should know of an ok run (``model.chatter``)
+    step_choice: AutoStep | None = None  # how ``dt = "auto"`` chose dt (else None)
 
 
 def chain_table(p, chain: Chain) -> np.ndarray:
@@ -84,9 +94,10 @@ def chain_table(p, chain: Chain) -> np.ndarray:
 
 
 def resolve_dt(p, chain: Chain, solver: Solver) -> float:
-    """The step [s]: checked against the RK4 stability limit, or chosen from it."""
+    """The step [s]: checked against the RK4 stability limit, or chosen from it (for
+    ``dt = "auto"`` the "stable" step, the cap of the pilot's choice)."""
     limit = stability_limit(p, chain)
-    if solver.dt == "auto":
+    if chosen_step(solver.dt):
         dt = solver.dt_safety * limit
         if p.impact_frequency > 0 and (p.axial_impact_amplitude > 0
                                        or p.torsional_impact_amplitude > 0):
@@ -97,7 +108,7 @@ def resolve_dt(p, chain: Chain, solver: Solver) -> float:
         if dt > limit:
             raise ValueError(f"solver.dt = {dt!r} s: above the RK4 stability limit "
                              f"{limit:.4g} s of this string; allowed (0, {limit:.4g}] s "
-                             "(or dt = \"auto\")")
+                             "(or dt = \"stable\")")
     tau0 = 2.0 * math.pi / (p.blade_count * p.rotary_speed)
     if dt > tau0 / 4.0:
         raise ValueError(f"solver.dt = {dt!r} s: must resolve the blade-passing delay "
@@ -185,7 +196,10 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
     chain = build_chain(p)
     n = chain.n_nodes
     check_start(p, solver, start, n)
-    dt = resolve_dt(p, chain, solver)
+    dt, choice = resolve_dt(p, chain, solver), None
+    if solver.dt == "auto":
+        choice = choose_step(run_point, p, solver, start, dt)
+        dt = choice.dt
     dphi = solver.history_resolution * p.rotary_speed * dt
     meta = np.zeros(4)
     if start is None:
@@ -215,6 +229,7 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
         if progress is not None:
             progress(t0 + (step0 + min(last, n_steps)) * dt, solver.t_end)
     chatter = chatter_warning(p, chain, dt, summary[REVERSAL_RATE])
+    warnings = ((chatter,) if chatter else ()) + (
+        (choice.describe(solver.tolerance),) if choice is not None and not choice.met else ())
     return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[M_OUT_OF_RANGE]), n,
-                     final_state(y, hist, meta, t0, step0 + n_steps, dt),
-                     (chatter,) if chatter else ())
+                     final_state(y, hist, meta, t0, step0 + n_steps, dt), warnings, choice)

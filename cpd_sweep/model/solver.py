@@ -21,8 +21,12 @@ class Status(enum.IntEnum):
 class Solver:
     """Time-integration settings.
 
-    dt : float [s] or "auto" (``dt_safety`` times the RK4 stability limit of the linearised
-        string, and at most 1/50 of the impact period when impacts are on)
+    dt : float [s], "stable" (``dt_safety`` times the RK4 stability limit of the linearised
+        string, and at most 1/50 of the impact period when impacts are on) or "auto" (the
+        largest step, at most the "stable" one, whose summaries meet ``tolerance`` in a
+        pilot of ``pilot_time``; ``model.autodt``)
+    tolerance : relative error of the summaries [1] that ``dt = "auto"`` aims at (judged as
+        in ``model.accuracy``); pilot_time : [s] simulated by each pilot run
     t_end : float [s], end of the run and t_transient : float [s], start of the analysis
         window, both on the run's time axis (which a run started from a saved state continues
         from the saved time)
@@ -35,6 +39,8 @@ class Solver:
     t_end: float = 30.0
     t_transient: float = 0.0
     dt_safety: float = 0.5
+    tolerance: float = 0.01
+    pilot_time: float = 10.0
     history_resolution: float = 1.0
     history_sectors: float = 2.0
 
@@ -44,6 +50,17 @@ class Output:
     """What to keep: traces every ``stride`` steps (``stride = 0``: summaries only)."""
 
     stride: int = 10
+
+
+#: the names a step may have instead of a number
+CHOSEN_STEPS = ("auto", "stable")
+TOLERANCE_RANGE = (1e-6, 0.5)  # allowed relative tolerances of dt = "auto"
+PILOT_RANGE = (1e-3, 1e4)  # s, allowed pilot_time
+
+
+def chosen_step(dt) -> bool:
+    """True if the step is chosen per run ("auto" or "stable"), not a fixed number."""
+    return isinstance(dt, str) and dt in CHOSEN_STEPS
 
 
 # Steps of one run at most: the kernel counts steps in int64, and 2**53 keeps t_end / dt exact
@@ -63,9 +80,11 @@ def check_steps(t_end: float, dt: float, key: str = "solver.t_end") -> None:
 
 def check_solver(solver: Solver) -> None:
     """Raise ValueError naming the key for impossible solver settings."""
-    if not (_number(solver.dt) and 0 < solver.dt < math.inf) and solver.dt != "auto":
-        raise ValueError(f"solver.dt = {solver.dt!r}: must be a finite step > 0 s or \"auto\"")
-    for name in ("t_end", "t_transient", "dt_safety", "history_resolution", "history_sectors"):
+    if not (_number(solver.dt) and 0 < solver.dt < math.inf) and not chosen_step(solver.dt):
+        raise ValueError(f"solver.dt = {solver.dt!r}: must be a finite step > 0 s, \"auto\" "
+                         "or \"stable\"")
+    for name in ("t_end", "t_transient", "dt_safety", "history_resolution", "history_sectors",
+                 "tolerance", "pilot_time"):
         value = getattr(solver, name)
         if not _number(value) or not math.isfinite(value):
             raise ValueError(f"solver.{name} = {value!r}: must be a finite number")
@@ -76,13 +95,21 @@ def check_solver(solver: Solver) -> None:
                          f"[0, t_end = {solver.t_end!r}) s")
     if not 0 < solver.dt_safety <= 1:
         raise ValueError(f"solver.dt_safety = {solver.dt_safety!r}: allowed (0, 1]")
+    low, high = TOLERANCE_RANGE
+    if not low <= solver.tolerance <= high:
+        raise ValueError(f"solver.tolerance = {solver.tolerance!r}: relative error of the "
+                         f"summaries, allowed [{low:g}, {high:g}] (0.01 = 1 %)")
+    low, high = PILOT_RANGE
+    if not low <= solver.pilot_time <= high:
+        raise ValueError(f"solver.pilot_time = {solver.pilot_time!r}: allowed [{low:g}, "
+                         f"{high:g}] s")
     if not 0 < solver.history_resolution <= 100:
         raise ValueError(f"solver.history_resolution = {solver.history_resolution!r}: "
                          "allowed (0, 100]")
     if not 1 < solver.history_sectors <= 100:
         raise ValueError(f"solver.history_sectors = {solver.history_sectors!r}: "
                          "allowed (1, 100]")
-    if solver.dt != "auto":
+    if not chosen_step(solver.dt):
         check_steps(solver.t_end, solver.dt)
 
 

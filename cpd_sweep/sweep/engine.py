@@ -20,6 +20,7 @@ from cpd_sweep.lock import output_lock
 from cpd_sweep.model.dataset import git_commit
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.sweep import store
+from cpd_sweep.sweep.audit import audit
 from cpd_sweep.sweep.journal import Journal, PointStatus, check_resumable, journal_path
 from cpd_sweep.sweep.continuation import line_segments, run_segment, segment_size
 from cpd_sweep.sweep.extend import prior_points, provenance, stored_points
@@ -212,6 +213,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         history, attrs = provenance(journal.header, journal.history())
         ds = add_summaries(store.build_dataset(sweep, journal.points, history), sweep)
         ds.attrs.update(attrs)
+        ds.attrs.update(audit(sweep, journal.points, quiet))  # [output] audit_points
         writer.finish(ds)
     finally:
         writer.close()

@@ -22,6 +22,7 @@ import numpy as np
 
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.params import CROSS_FIELD, FIELDS, RPM
+from cpd_sweep.model.solver import chosen_step
 
 # ``rotary_speed_rpm`` is the schema's alias of ``rotary_speed`` (make_params accepts both);
 # as an axis its coordinate is in rpm, so it gets its own declaration.
@@ -38,7 +39,7 @@ FORCING = ("axial_impact_amplitude", "torsional_impact_amplitude", "impact_frequ
            "axial_impact_phase", "torsional_impact_phase", "impact_waveform",
            "initial_bit_axial_velocity_perturbation", "initial_bit_rotary_speed_perturbation",
            "stick_threshold")
-# ... of which these set the step when ``dt = "auto"`` (at most 1/50 of the impact period)
+# ... of which these set the step when ``dt = "stable"`` (at most 1/50 of the impact period)
 AUTO_DT_FORCING = ("axial_impact_amplitude", "torsional_impact_amplitude", "impact_frequency")
 
 
@@ -173,9 +174,9 @@ def axes_setting(grid: Grid, keys) -> list[int]:
 
 def cost_groups(grid: Grid, solver) -> tuple[np.ndarray, int]:
     """:func:`groups` of the points that share their string and their step: every
-    combination of the axes that set anything but :data:`FORCING` (with ``dt = "auto"`` the
-    impacts' frequency and amplitudes set the step too)."""
-    ignored = set(FORCING) - (set() if solver.dt != "auto" else set(AUTO_DT_FORCING))
+    combination of the axes that set anything but :data:`FORCING` (with ``dt = "stable"`` or
+    "auto" the impacts' frequency and amplitudes set the step, or its cap, too)."""
+    ignored = set(FORCING) - (set(AUTO_DT_FORCING) if chosen_step(solver.dt) else set())
     return groups(grid, [k for k, a in enumerate(grid.axes)
                          if not {same_parameter(s) for s in a.sets} <= ignored])
 
@@ -268,8 +269,9 @@ def point_costs(grid: Grid, preset: str | None, solver, exact: bool = True) -> C
 
     ``exact=True`` resolves each group's step as ``run_point`` will (stability limit from the
     eigenvalues), so a ``dt`` above a point's limit is reported here. ``exact=False`` is the
-    cheap estimate used for chunk sizes: the requested ``dt``, or for ``dt = "auto"`` the
-    first group's step for all.
+    cheap estimate used for chunk sizes: the requested ``dt``, or for ``dt = "stable"`` the
+    first group's step for all. For ``dt = "auto"`` the step is its cap, the "stable" step
+    (the pilot's choice is known only once it runs): the steps are a lower bound.
     """
     from cpd_sweep.model.plan import plan_point, step_count  # heavy-ish: only when priced
 
@@ -281,13 +283,13 @@ def point_costs(grid: Grid, preset: str | None, solver, exact: bool = True) -> C
     fallback = None
     for g, point in enumerate(index.tolist()):
         p = merged_params(preset, grid.overrides(point), prefix="")
-        if exact or (solver.dt == "auto" and fallback is None):
+        if exact or (chosen_step(solver.dt) and fallback is None):
             plan = plan_point(p, solver)
             dt = plan.error or plan.dt
             fallback = dt if isinstance(dt, float) else fallback
         else:
             plan = plan_point(p)
-            dt = float(solver.dt) if solver.dt != "auto" else fallback
+            dt = fallback if chosen_step(solver.dt) else float(solver.dt)
         states[g] = plan.n_states
         if isinstance(dt, str):
             errors[point] = dt

@@ -2,7 +2,7 @@
 
 Tables: ``[sweep]`` (name, description, preset), ``[params]`` (overrides of the preset, SI),
 ``[axes]`` (one entry per output dimension), ``[solver]``, ``[output]`` (summary, traces,
-stride, reference, save_state, analysis: "simulation" or "stability"), ``[compute]``
+stride, reference, save_state, audit_points, analysis: "simulation" or "stability"), ``[compute]``
 (scheduler, workers, chunk_size), an optional ``[severity]`` grading table, an optional ``[initial]`` (``from_file``, ``point``: every
 point with ``initial_state = "file"`` starts from that saved state, as a case file does) and an
 optional ``[continuation]`` (:mod:`cpd_sweep.sweep.continuation`). The
@@ -33,7 +33,7 @@ from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.model.params import check_keys, check_table, suggest
 from cpd_sweep.model.point import check_start
 from cpd_sweep.model.root_dataset import ROOT_NAMES
-from cpd_sweep.model.solver import Output, Solver
+from cpd_sweep.model.solver import Output, Solver, chosen_step
 from cpd_sweep.model.state import State, read_state
 from cpd_sweep.sweep.axes import MAX_POINTS, parse_axes
 from cpd_sweep.sweep.continuation import Continuation, parse_continuation, point_solver
@@ -42,7 +42,9 @@ from cpd_sweep.sweep.grid import Grid, validate_points, validate_steady
 TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", "initial",
           "continuation")
 HEAD_KEYS = ("name", "description", "preset")
-OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis", "path")
+OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis", "path",
+               "audit_points")
+AUDIT_MAX = 100  # output.audit_points allowed [0, AUDIT_MAX]
 ANALYSES = ("simulation", "stability")
 # tables that mean nothing to the linear analysis: refused with output.analysis = "stability"
 NOT_FOR_STABILITY = ("solver", "continuation", "initial", "severity")
@@ -70,7 +72,8 @@ class SweepOutput:
     point runs ``run_point``) or "stability" (each point's leading characteristic root,
     ``model.root_dataset.leading_root``; ``summary`` is then :data:`ROOT_NAMES`); ``path``:
     the results path when the command line gives none (``.nc`` or ``.zarr``; "" for
-    results/<name>.nc)."""
+    results/<name>.nc); ``audit_points``: ok points rerun at dt/2 after the sweep, the
+    largest relative change of each summary stored as attributes (``sweep.audit``)."""
 
     summary: tuple = SUMMARY_NAMES
     traces: tuple = ()
@@ -79,6 +82,7 @@ class SweepOutput:
     save_state: bool = False
     analysis: str = "simulation"
     path: str = ""
+    audit_points: int = 0
 
     @property
     def kernel_output(self) -> Output:
@@ -171,7 +175,12 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
     save = table.get("save_state", False)
     if not isinstance(save, bool):
         raise ValueError(f"output.save_state = {save!r}: must be true or false")
-    return SweepOutput(out["summary"], out["traces"], stride, ref, save, path=path)
+    audit = table.get("audit_points", 0)
+    if isinstance(audit, bool) or not isinstance(audit, int) or not 0 <= audit <= AUDIT_MAX:
+        raise ValueError(f"output.audit_points = {audit!r}: must be a whole number of points "
+                         f"to rerun at dt/2, allowed [0, {AUDIT_MAX}]")
+    return SweepOutput(out["summary"], out["traces"], stride, ref, save, path=path,
+                       audit_points=audit)
 
 
 def is_chunk_size(value) -> bool:
@@ -251,7 +260,7 @@ def build_sweep(doc: dict, text="", path: str = "", max_points: int = MAX_POINTS
                          "\"results/x.nc\"")
     solver = make_solver(doc.get("solver", {}))
     output = _parse_output(doc.get("output", {}), grid)
-    if output.traces and solver.dt == "auto":
+    if output.traces and chosen_step(solver.dt):
         raise ValueError("output.traces: needs a fixed solver.dt, so that every point has the "
                          "same time samples")
     severity = _parse_severity(doc["severity"]) if "severity" in doc else None
@@ -265,6 +274,9 @@ def build_sweep(doc: dict, text="", path: str = "", max_points: int = MAX_POINTS
             raise ValueError("output.save_state = false: a continuation sweep always saves its "
                              "points' final states (each point starts from the one before, "
                              "--resume from the journal's); remove the key")
+        if output.audit_points:
+            raise ValueError("output.audit_points: not with [continuation] (each point starts "
+                             "from the one before, so one point alone cannot be rerun)")
         continuation, grid = parse_continuation(doc["continuation"], grid, preset, solver,
                                                 output)
         output = replace(output, save_state=True)

@@ -157,7 +157,7 @@ def warm_up() -> float:
     with open(path, "a") as lock, single_threaded_blas:
         fcntl.flock(lock, fcntl.LOCK_EX)  # waits for the process compiling now
         try:
-            run_point(p, Solver(dt="auto", t_end=0.01), Output(stride=1))
+            run_point(p, Solver(dt="stable", t_end=0.01), Output(stride=1))
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
     return time.perf_counter() - start

@@ -13,7 +13,7 @@ from cpd_sweep.model.stability import stability_limit
 SOFT = {"intrinsic_specific_energy": 50e6, "contact_stress": 50e6, "element_length": 100.0}
 
 
-@pytest.mark.parametrize("dt", ["auto", 2e-4])
+@pytest.mark.parametrize("dt", ["stable", 2e-4])
 def test_the_plan_is_what_the_run_takes(dt):
     p, solver = make_params(SOFT), Solver(dt=dt, t_end=0.3)
     plan = plan_point(p, solver)

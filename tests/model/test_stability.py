@@ -36,9 +36,9 @@ def test_undamped_chain_limit_is_2sqrt2_over_omega_max():
     assert stability_limit(p, chain) == pytest.approx(2 * math.sqrt(2) / omega_max, rel=1e-6)
 
 
-def test_auto_dt_is_below_the_limit_and_runs_stably():
+def test_stable_dt_is_below_the_limit_and_runs_stably():
     p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6})
-    r = run_point(p, Solver(dt="auto", t_end=2.0), Output(stride=0))
+    r = run_point(p, Solver(dt="stable", t_end=2.0), Output(stride=0))
     assert r.dt <= 0.5 * stability_limit(p, build_chain(p)) * (1 + 1e-12)
     assert r.status == 0 and np.all(np.isfinite(r.summary[:4]))
 
