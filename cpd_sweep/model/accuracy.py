@@ -43,16 +43,23 @@ def judged(summary: np.ndarray) -> np.ndarray:
     return np.asarray(summary, dtype=float)[_INDEX]
 
 
+def _scale(reference: np.ndarray, floor) -> np.ndarray:
+    return np.maximum(np.abs(np.nan_to_num(np.asarray(reference, float))), floor)
+
+
+def _relative(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    with np.errstate(invalid="ignore"):
+        err = np.abs(a - b) / scale
+    both = np.isnan(a) & np.isnan(b)
+    return np.where(both, 0.0, np.where(np.isnan(err), math.inf, err))
+
+
 def relative_error(values: np.ndarray, reference: np.ndarray, floor=_FLOOR) -> np.ndarray:
     """``|values - reference| / max(|reference|, floor)`` per judged summary (both already
     :func:`judged`; other quantities with their own ``floor``); 0 where both are NaN (no
     oscillation either way), inf where one is."""
-    values, reference = np.asarray(values, float), np.asarray(reference, float)
-    scale = np.maximum(np.abs(np.nan_to_num(reference)), floor)
-    with np.errstate(invalid="ignore"):
-        err = np.abs(values - reference) / scale
-    both = np.isnan(values) & np.isnan(reference)
-    return np.where(both, 0.0, np.where(np.isnan(err), math.inf, err))
+    return _relative(values, reference, _scale(reference, floor))
 
 
 def richardson(coarse: np.ndarray, middle: np.ndarray, fine: np.ndarray, floor=_FLOOR):
@@ -65,8 +72,8 @@ def richardson(coarse: np.ndarray, middle: np.ndarray, fine: np.ndarray, floor=_
     extrapolation is trusted where no convergence is seen. Returns ``(order, error)``; the
     error is relative (:func:`relative_error` scale of ``fine``) and is that of ``fine``,
     ``|middle - fine| / (2**order - 1)``. ``floor``: as in :func:`relative_error`."""
-    d1 = relative_error(coarse, middle, floor)
-    d2 = relative_error(middle, fine, floor)
+    scale = _scale(fine, floor)
+    d1, d2 = _relative(coarse, middle, scale), _relative(middle, fine, scale)
     with np.errstate(divide="ignore", invalid="ignore"):
         order = np.log2(d1 / d2)
     converging = np.isfinite(order) & (d2 < d1)

@@ -1,0 +1,61 @@
+"""[output] audit_points (sweep/audit.py): the sampled points rerun at dt/2 and the largest
+relative change of each judged summary stored as attributes, checked against reruns made here
+with run_point directly."""
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from test_sweep_files import TINY, edit
+
+from cpd_sweep.config import merged_params
+from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, relative_error
+from cpd_sweep.model.point import run_point
+from cpd_sweep.model.solver import Output, Solver
+from cpd_sweep.sweep.audit import audit_indices
+from cpd_sweep.sweep.engine import execute
+from cpd_sweep.sweep.journal import PointStatus
+from cpd_sweep.sweep.sweepfile import parse_sweep
+
+AUDITED = edit(edit(TINY, 'traces = ["bit_rotary_speed", "weight_on_bit"]\n', ""),
+               "stride = 25", "stride = 25\naudit_points = 2")
+
+
+def test_the_audit_attributes_are_the_largest_change_at_half_the_step(tmp_path, capsys):
+    sweep = parse_sweep(AUDITED)
+    run = execute(sweep, tmp_path / "a.nc", scheduler="synchronous")
+    attrs = run.dataset.attrs
+    assert "2 points rerun at dt/2" in attrs["convergence_audit"]
+    assert "convergence audit" in capsys.readouterr().err  # said in the progress output
+    picks = [0, sweep.grid.size - 1]  # the two ends of the grid
+    assert attrs["convergence_audit"].endswith(f"points {picks[0]}, {picks[1]}")
+    changes = []
+    for i in picks:
+        p = merged_params(sweep.preset, sweep.grid.overrides(i), prefix="")
+        base = run_point(p, Solver(dt=2e-4, t_end=0.3, t_transient=0.1), Output(stride=0))
+        half = run_point(p, Solver(dt=1e-4, t_end=0.3, t_transient=0.1), Output(stride=0))
+        changes.append(relative_error(judged(half.summary), judged(base.summary)))
+    worst = np.max(changes, axis=0)
+    for name, value in zip(ACCURACY_SUMMARIES, worst):
+        assert attrs[f"convergence_audit_{name}"] == pytest.approx(value, rel=1e-12, abs=0)
+    assert attrs["convergence_audit_max_change"] == pytest.approx(worst.max(), rel=1e-12)
+    assert worst.max() > 0  # a real change, so the comparison above can fail
+
+
+def test_the_audited_points_are_ok_points_spread_over_the_grid():
+    records = {i: SimpleNamespace(status=PointStatus.failed if i in (0, 5) else PointStatus.ok)
+               for i in range(9)}
+    assert audit_indices(records, 3) == [1, 4, 8]
+    assert audit_indices(records, 20) == [1, 2, 3, 4, 6, 7, 8]
+    assert audit_indices(records, 0) == []
+
+
+def test_no_audit_without_the_key(tmp_path):
+    run = execute(parse_sweep(edit(AUDITED, "audit_points = 2", "")), tmp_path / "b.nc",
+                  scheduler="synchronous", quiet=True)
+    assert not any(k.startswith("convergence_audit") for k in run.dataset.attrs)
+
+
+@pytest.mark.parametrize("bad", ["-1", "101", "2.5", "true", '"3"'])
+def test_a_bad_audit_count_is_refused(bad):
+    with pytest.raises(ValueError, match=r"output\.audit_points = .*allowed \[0, 100\]"):
+        parse_sweep(edit(AUDITED, "audit_points = 2", f"audit_points = {bad}"))
