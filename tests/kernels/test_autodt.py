@@ -18,7 +18,8 @@ from cpd_sweep.model.accuracy import (
 )
 from cpd_sweep.model.autodt import nice_floor
 from cpd_sweep.model.params import make_params
-from cpd_sweep.model.point import run_point
+from cpd_sweep.model.chain import build_chain
+from cpd_sweep.model.point import resolve_dt, run_point
 from cpd_sweep.model.solver import Output, Solver, check_solver
 from cpd_sweep.run import simulate
 
@@ -62,7 +63,7 @@ def test_richardson_estimates_the_rk4_error_of_the_linear_chain():
     order, estimate = richardson(*values, floor)
     known = relative_error(values[-1], exact, floor)
     assert np.all((3.5 < order) & (order <= 4.0)), order
-    assert np.all(np.abs(estimate / known - 1) < 0.25), (estimate, known)
+    assert np.all(np.abs(estimate / known - 1) < 0.1), (estimate, known)
 
 
 def test_the_chosen_step_meets_the_tolerance_against_a_finer_reference():
@@ -72,10 +73,10 @@ def test_the_chosen_step_meets_the_tolerance_against_a_finer_reference():
     p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6,
                      "axial_impact_amplitude": 1e3, "torsional_impact_amplitude": 100.0,
                      "impact_frequency": 9.0})
-    tolerance = 1e-3
+    tolerance = 1e-4  # 1e-3 is met by the stable step already: the cap would decide
     solver = Solver(dt="auto", tolerance=tolerance, t_end=4.0, t_transient=2.0, pilot_time=1.0)
     r = run_point(p, solver, Output(stride=0))
-    stable = run_point(p, Solver(dt="stable", t_end=0.01), Output(stride=0)).dt
+    stable = resolve_dt(p, build_chain(p), Solver(dt="stable", t_end=4.0))
     assert r.step_choice is not None and r.step_choice.met
     assert r.dt == r.step_choice.dt <= stable
     assert r.dt < stable  # the tolerance, not the cap, set it: the check below means something
