@@ -34,7 +34,8 @@ class AutoStep:
     """dt [s] chosen; estimate: estimated largest relative summary error at dt (1);
     limiting: the summary that sets it; order: its observed order; pilot_dts: the pilot's
     finest step per round [s]; met: False if the tolerance is not met even at the smallest
-    step allowed (``MIN_FRACTION`` of the stable step, then chosen)."""
+    step allowed (``MIN_FRACTION`` of the stable step, then chosen); pilot_steps: RK4 steps
+    the pilot took, all rounds (its cost)."""
 
     dt: float
     estimate: float
@@ -42,6 +43,7 @@ class AutoStep:
     order: float
     pilot_dts: tuple
     met: bool = True
+    pilot_steps: int = 0
 
     def describe(self, tolerance: float) -> str:
         pilots = ", ".join(f"{h:.3g}" for h in self.pilot_dts)
@@ -71,15 +73,17 @@ def pilot_solver(solver, start_time: float):
                                + solver.pilot_time / 2)
 
 
-def pilot_summaries(run, p, solver, start, h: float) -> list:
-    """Judged summaries of the pilot at ``h``, ``h/2`` and ``h/4``; None if one diverged."""
-    out = []
+def pilot_summaries(run, p, solver, start, h: float) -> tuple:
+    """Judged summaries of the pilot at ``h``, ``h/2`` and ``h/4`` (None if one diverged),
+    and the steps taken."""
+    out, steps = [], 0
     for step in (h, h / 2, h / 4):
         r = run(p, dataclasses.replace(solver, dt=step), Output(stride=0), start)
+        steps += r.n_steps
         if r.status != Status.ok:
-            return None
+            return None, steps
         out.append(judged(r.summary))
-    return out
+    return out, steps
 
 
 def choose_step(run, p, solver, start, stable: float) -> AutoStep:
@@ -87,9 +91,10 @@ def choose_step(run, p, solver, start, stable: float) -> AutoStep:
     [s] the stable step that caps it."""
     pilot = pilot_solver(solver, start.time if start is not None else 0.0)
     floor = stable * MIN_FRACTION
-    h, pilots = stable, []
+    h, pilots, cost = stable, [], 0
     for _ in range(ROUNDS):
-        values = pilot_summaries(run, p, pilot, start, h)
+        values, steps = pilot_summaries(run, p, pilot, start, h)
+        cost += steps
         if values is None:  # diverged at h: it was not a usable step
             h = max(h / 4, floor)
             continue
@@ -109,4 +114,4 @@ def choose_step(run, p, solver, start, stable: float) -> AutoStep:
     at_dt = error * (dt / fine) ** order
     worst = int(np.argmax(at_dt))
     return AutoStep(dt, float(at_dt[worst]), ACCURACY_SUMMARIES[worst], float(order[worst]),
-                    tuple(pilots), met)
+                    tuple(pilots), met, cost)

@@ -3,6 +3,12 @@ figure sweep and the stick-slip cases (docs/model.md, "Summary error against dt"
 
     python tests/kernels/summary_error_dt.py -j 2 --cache /tmp/summary_error_dt.json
     python tests/kernels/summary_error_dt.py --cache /tmp/summary_error_dt.json --table   # no runs
+    python tests/kernels/summary_error_dt.py --cache /tmp/summary_error_dt.json --auto    # dt auto
+
+``--auto``: for each case the step ``dt = "auto"`` chooses at a 1 % tolerance and at the
+accuracy the default 1e-4 s reaches there (its largest error in the table), the pilot's cost,
+and the error of the full run at that step against the same reference (run when the step is
+at least 1e-4 s); the speed-up counts the pilot's steps.
 
 Not a test module (no ``test_`` prefix). Every case runs at each of :data:`DTS` and at the
 reference ``REFERENCE_DT`` (1/4 of the smallest); the relative error is
@@ -23,10 +29,13 @@ import numpy as np
 
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, relative_error
-from cpd_sweep.model.point import run_point
-from cpd_sweep.model.solver import Output, Solver
+from cpd_sweep.model.autodt import choose_step
+from cpd_sweep.model.chain import build_chain
+from cpd_sweep.model.point import resolve_dt, run_point
+from cpd_sweep.model.solver import TOLERANCE_RANGE, Output, Solver
 
 DTS = (1e-3, 5e-4, 2.5e-4, 1e-4)  # s: 1e-3 is dt = "stable" with 20 Hz impacts
+DEFAULT_DT = 1e-4  # s, the shipped files' step
 REFERENCE_DT = DTS[-1] / 4
 SEED = {"initial_bit_rotary_speed_perturbation": 0.5}  # rad/s, as every shipped file
 CPD = {"axial_impact_amplitude": 5e3, "torsional_impact_amplitude": 1000.0,
@@ -125,14 +134,66 @@ def table(names, cache: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def auto_row(job) -> dict:
+    """dt = "auto" at ``tolerance`` on case ``name``: the choice, and the full run's error
+    against ``ref`` (None below the default step: that run would cost more than the table's)."""
+    name, tolerance, ref = job
+    case = CASES[name]
+    p = merged_params(case.preset, case.overrides)
+    solver = Solver(dt="auto", tolerance=tolerance, t_end=case.t_end,
+                    t_transient=case.t_transient)
+    start = time.perf_counter()
+    choice = choose_step(run_point, p, solver, None, resolve_dt(p, build_chain(p), solver))
+    row = {"case": name, "tolerance": tolerance, "dt": choice.dt, "estimate": choice.estimate,
+           "limiting": choice.limiting, "pilot_steps": choice.pilot_steps,
+           "pilot_s": time.perf_counter() - start, "error": None}
+    if choice.dt >= DEFAULT_DT * (1 - 1e-9):
+        r = run_point(p, Solver(dt=choice.dt, t_end=case.t_end, t_transient=case.t_transient),
+                      Output(stride=0))
+        err = relative_error(judged(r.summary), ref)
+        row.update(error=float(np.max(err)), worst=ACCURACY_SUMMARIES[int(np.argmax(err))])
+    return row
+
+
+def auto_table(names, cache: Path, workers: int) -> str:
+    """Markdown: per case and tolerance the step chosen, the estimate, the measured error and
+    the speed-up against the default step (steps, the pilot's included)."""
+    done = load(cache)
+    jobs = []
+    for name in names:
+        ref, fixed = done.get((name, REFERENCE_DT)), done.get((name, DEFAULT_DT))
+        if ref is None or fixed is None:
+            continue
+        reached = float(np.clip(np.max(relative_error(fixed, ref)), *TOLERANCE_RANGE))
+        jobs += [(name, 0.01, ref), (name, reached, ref)]
+    with multiprocessing.Pool(workers) as pool:
+        rows = pool.map(auto_row, jobs)
+    lines = ["| case | tolerance | dt auto [s] | estimate (limiting) | pilot steps | measured "
+             "error (largest) | speed-up vs 1e-4 s |", "|---|---|---|---|---|---|---|"]
+    for row in rows:
+        t_end = CASES[row["case"]].t_end
+        steps = row["pilot_steps"] + round(t_end / row["dt"])
+        measured = ("not run (dt < 1e-4 s)" if row["error"] is None
+                    else f"{100 * row['error']:.2g} % ({row['worst']})")
+        lines.append(f"| {row['case']} | {100 * row['tolerance']:.2g} % | {row['dt']:.3g} | "
+                     f"{100 * row['estimate']:.2g} % ({row['limiting']}) | "
+                     f"{row['pilot_steps']} | {measured} | "
+                     f"{round(t_end / DEFAULT_DT) / steps:.3g} |")
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", help=f"of {', '.join(CASES)} (default all)")
     ap.add_argument("--cache", type=Path, default=Path("summary_error_dt.json"))
     ap.add_argument("-j", type=int, default=1, help="worker processes")
     ap.add_argument("--table", action="store_true", help="print the table, run nothing")
+    ap.add_argument("--auto", action="store_true", help="the dt = \"auto\" table")
     args = ap.parse_args()
     names = args.cases or list(CASES)
+    if args.auto:
+        print(auto_table(names, args.cache, args.j))
+        return
     if not args.table:
         measure(names, args.cache, args.j)
     print(table(names, args.cache))
