@@ -93,12 +93,13 @@ def make_solver(table: dict, prefix: str = "solver.") -> Solver:
     names = [f.name for f in dataclasses.fields(Solver)]
     check_keys(table, names, prefix)
     for key, val in table.items():
-        if key == "dt" and chosen_step(val):
+        if (key == "dt" and chosen_step(val)) or key == "accuracy_summaries":
             continue
         if isinstance(val, bool) or not isinstance(val, (int, float)):
             raise ValueError(f"{prefix}{key} = {val!r}: must be a number"
                              + (' or "auto" or "stable"' if key == "dt" else ""))
-    solver = Solver(**{k: (v if isinstance(v, str) else float(v)) for k, v in table.items()})
+    solver = Solver(**{k: (v if isinstance(v, str) else tuple(v) if isinstance(v, list)
+                           else float(v)) for k, v in table.items()})
     check_solver(solver)
     return solver
 

@@ -30,7 +30,6 @@ ACCURACY_FLOORS = {
     "stick_slip_frequency": 0.01,    # Hz (NaN without oscillation: not judged)
 }
 ACCURACY_SUMMARIES = tuple(ACCURACY_FLOORS)
-_INDEX = np.array([SUMMARY_NAMES.index(name) for name in ACCURACY_SUMMARIES])
 _FLOOR = np.array(list(ACCURACY_FLOORS.values()))
 
 #: the orders a pilot may observe: RK4's 4 on smooth solutions, 1 where it steps across the
@@ -38,9 +37,15 @@ _FLOOR = np.array(list(ACCURACY_FLOORS.values()))
 MIN_ORDER, MAX_ORDER = 1.0, 4.0
 
 
-def judged(summary: np.ndarray) -> np.ndarray:
-    """The :data:`ACCURACY_SUMMARIES` of a full summary vector (``SUMMARY_NAMES`` order)."""
-    return np.asarray(summary, dtype=float)[_INDEX]
+def judged(summary: np.ndarray, names=ACCURACY_SUMMARIES) -> np.ndarray:
+    """The summaries ``names`` (default :data:`ACCURACY_SUMMARIES`) of a full summary vector
+    (``SUMMARY_NAMES`` order)."""
+    return np.asarray(summary, dtype=float)[[SUMMARY_NAMES.index(n) for n in names]]
+
+
+def floors(names=ACCURACY_SUMMARIES) -> np.ndarray:
+    """The error-scale floors of the judged summaries ``names`` (:data:`ACCURACY_FLOORS`)."""
+    return np.array([ACCURACY_FLOORS[n] for n in names])
 
 
 def _scale(reference: np.ndarray, floor) -> np.ndarray:
@@ -90,7 +95,3 @@ def step_for(dt_fine: float, order: np.ndarray, error: np.ndarray, tolerance: fl
         steps = dt_fine * (tolerance / error) ** (1.0 / order)
     return float(np.min(steps))
 
-
-def largest_change(values: np.ndarray, reference: np.ndarray) -> dict:
-    """Per judged summary name, the relative change between two runs (for the audit)."""
-    return dict(zip(ACCURACY_SUMMARIES, relative_error(values, reference).tolist()))

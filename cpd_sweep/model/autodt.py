@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, richardson, step_for
+from cpd_sweep.model.accuracy import floors, judged, richardson, step_for
 from cpd_sweep.model.solver import Output, Status
 
 ROUNDS = 3  # pilots at most
@@ -82,7 +82,7 @@ def pilot_summaries(run, p, solver, start, h: float) -> tuple:
         steps += r.n_steps
         if r.status != Status.ok:
             return None, steps
-        out.append(judged(r.summary))
+        out.append(judged(r.summary, solver.accuracy_summaries))
     return out, steps
 
 
@@ -100,7 +100,7 @@ def choose_step(run, p, solver, start, stable: float) -> AutoStep:
             continue
         fine = h / 4
         pilots.append(fine)
-        order, error = richardson(*values)
+        order, error = richardson(*values, floor=floors(solver.accuracy_summaries))
         dt = min(stable, step_for(fine, order, error, solver.tolerance))
         if dt >= fine or fine <= floor:
             break
@@ -113,5 +113,5 @@ def choose_step(run, p, solver, start, stable: float) -> AutoStep:
     dt = nice_floor(max(dt, floor))
     at_dt = error * (dt / fine) ** order
     worst = int(np.argmax(at_dt))
-    return AutoStep(dt, float(at_dt[worst]), ACCURACY_SUMMARIES[worst], float(order[worst]),
-                    tuple(pilots), met, cost)
+    return AutoStep(dt, float(at_dt[worst]), solver.accuracy_summaries[worst],
+                    float(order[worst]), tuple(pilots), met, cost)

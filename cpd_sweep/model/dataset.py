@@ -125,6 +125,7 @@ def step_choice_variables(choice, solver) -> dict:
             "units": "1", "long_name": "estimated largest relative error of the judged "
                       "summaries at the chosen time step (pilot, Richardson)",
             "tolerance": solver.tolerance, "limiting_summary": choice.limiting,
+            "accuracy_summaries": " ".join(solver.accuracy_summaries),
             "observed_order": choice.order, "tolerance_met": int(choice.met)}),
     }
 

@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 from cpd_sweep import kernels
+from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES
 
 
 class Status(enum.IntEnum):
@@ -26,7 +27,8 @@ class Solver:
         largest step, at most the "stable" one, whose summaries meet ``tolerance`` in a
         pilot of ``pilot_time``; ``model.autodt``)
     tolerance : relative error of the summaries [1] that ``dt = "auto"`` aims at (judged as
-        in ``model.accuracy``); pilot_time : [s] simulated by each pilot run
+        in ``model.accuracy``); accuracy_summaries : the summaries it judges (default all of
+        ``model.accuracy.ACCURACY_SUMMARIES``); pilot_time : [s] simulated by each pilot run
     t_end : float [s], end of the run and t_transient : float [s], start of the analysis
         window, both on the run's time axis (which a run started from a saved state continues
         from the saved time)
@@ -41,6 +43,7 @@ class Solver:
     dt_safety: float = 0.5
     tolerance: float = 0.01
     pilot_time: float = 10.0
+    accuracy_summaries: tuple = ACCURACY_SUMMARIES
     history_resolution: float = 1.0
     history_sectors: float = 2.0
 
@@ -103,6 +106,12 @@ def check_solver(solver: Solver) -> None:
     if not low <= solver.pilot_time <= high:
         raise ValueError(f"solver.pilot_time = {solver.pilot_time!r}: allowed [{low:g}, "
                          f"{high:g}] s")
+    names = solver.accuracy_summaries
+    if (not isinstance(names, (tuple, list)) or not names
+            or not all(isinstance(n, str) and n in ACCURACY_SUMMARIES for n in names)
+            or len(set(names)) != len(names)):
+        raise ValueError(f"solver.accuracy_summaries = {names!r}: must be a list of distinct "
+                         f"names from: {', '.join(ACCURACY_SUMMARIES)}")
     if not 0 < solver.history_resolution <= 100:
         raise ValueError(f"solver.history_resolution = {solver.history_resolution!r}: "
                          "allowed (0, 100]")

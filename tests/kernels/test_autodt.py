@@ -2,6 +2,7 @@
 estimate against errors known exactly (a synthetic power law and the linear chain's RK4 error
 from the matrix exponential), the chosen step checked against an independent dt/4 reference,
 and the tolerance's validation."""
+import dataclasses
 import math
 
 import numpy as np
@@ -123,3 +124,24 @@ def test_an_unknown_step_name_lists_the_allowed_ones():
                                       (2.2e-3, 2e-3), (5.5e-6, 5e-6)])
 def test_the_step_is_rounded_down_to_a_readable_value(dt, nice):
     assert nice_floor(dt) == pytest.approx(nice, rel=1e-12)
+
+
+def test_the_judged_summaries_can_be_chosen_and_bad_names_are_refused():
+    assert make_solver({"dt": "auto", "accuracy_summaries": ["Sa", "S1"]}).accuracy_summaries \
+        == ("Sa", "S1")
+    for bad in (["Sb"], [], ["Sa", "Sa"], "Sa", ["rop_m_per_h"]):
+        with pytest.raises(ValueError, match=r"solver\.accuracy_summaries = .*names from: Sa, "
+                           r"S1, S2"):
+            make_solver({"dt": "auto", "accuracy_summaries": bad})
+
+
+def test_judging_fewer_summaries_allows_a_step_no_smaller():
+    p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6,
+                     "axial_impact_amplitude": 1e3, "torsional_impact_amplitude": 100.0,
+                     "impact_frequency": 9.0})
+    base = Solver(dt="auto", tolerance=1e-4, t_end=2.0, t_transient=1.0, pilot_time=1.0)
+    every = run_point(p, base, Output(stride=0)).step_choice
+    speed = run_point(p, dataclasses.replace(base, accuracy_summaries=("bit_speed_max",)),
+                      Output(stride=0)).step_choice
+    assert speed.limiting == "bit_speed_max" and every.limiting != "bit_speed_max"
+    assert speed.dt > every.dt
