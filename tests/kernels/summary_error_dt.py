@@ -6,7 +6,8 @@ figure sweep and the stick-slip cases (docs/model.md, "Summary error against dt"
     python tests/kernels/summary_error_dt.py --cache /tmp/summary_error_dt.json --auto    # dt auto
 
 ``--auto``: for each case the step ``dt = "auto"`` chooses at a 1 % tolerance and at the
-accuracy the default 1e-4 s reaches there (its largest error in the table), the pilot's cost,
+accuracy the default 1e-4 s reaches there (its largest error in the table), and at 1 % on
+the figures' Sa and S1 alone (``accuracy_summaries``), the pilot's cost,
 and the error of the full run at that step against the same reference (run when the step is
 at least 1e-4 s); the speed-up counts the pilot's steps.
 
@@ -28,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from cpd_sweep.config import merged_params
-from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, relative_error
+from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, floors, judged, relative_error
 from cpd_sweep.model.autodt import choose_step
 from cpd_sweep.model.chain import build_chain
 from cpd_sweep.model.point import resolve_dt, run_point
@@ -36,6 +37,7 @@ from cpd_sweep.model.solver import TOLERANCE_RANGE, Output, Solver
 
 DTS = (1e-3, 5e-4, 2.5e-4, 1e-4)  # s: 1e-3 is dt = "stable" with 20 Hz impacts
 DEFAULT_DT = 1e-4  # s, the shipped files' step
+FIGURE_SUMMARIES = ("Sa", "S1")  # what Figs. 11-15 plot
 REFERENCE_DT = DTS[-1] / 4
 SEED = {"initial_bit_rotary_speed_perturbation": 0.5}  # rad/s, as every shipped file
 CPD = {"axial_impact_amplitude": 5e3, "torsional_impact_amplitude": 1000.0,
@@ -126,32 +128,43 @@ def table(names, cache: Path) -> str:
             continue
         lines.append(f"| {name} | ref {REFERENCE_DT:g} | "
                      + " | ".join(f"{v:.4g}" for v in ref) + " | |")
+        errors = {}
         for dt in DTS:
             if (name, dt) in done:
-                err = 100 * relative_error(done[(name, dt)], ref)
+                err = errors[dt] = 100 * relative_error(done[(name, dt)], ref)
                 lines.append(f"| | {dt:g} | " + " | ".join(f"{e:.2g}" for e in err)
                              + f" | {np.max(err):.2g} |")
+        if DTS[-2] in errors and DTS[-1] in errors:  # observed order over the last two steps
+            with np.errstate(divide="ignore", invalid="ignore"):
+                order = (np.log(errors[DTS[-2]] / errors[DTS[-1]])
+                         / np.log(DTS[-2] / DTS[-1]))
+            lines.append(f"| | order {DTS[-2]:g}→{DTS[-1]:g} | "
+                         + " | ".join(f"{o:.1f}" if np.isfinite(o) else "–" for o in order)
+                         + " | |")
     return "\n".join(lines) + "\n"
 
 
 def auto_row(job) -> dict:
-    """dt = "auto" at ``tolerance`` on case ``name``: the choice, and the full run's error
-    against ``ref`` (None below the default step: that run would cost more than the table's)."""
-    name, tolerance, ref = job
+    """dt = "auto" at ``tolerance`` on the summaries ``names`` of case ``name``: the choice,
+    and the full run's error against ``ref`` (None below the default step: that run would
+    cost more than the table's)."""
+    name, tolerance, names, ref = job
     case = CASES[name]
     p = merged_params(case.preset, case.overrides)
     solver = Solver(dt="auto", tolerance=tolerance, t_end=case.t_end,
-                    t_transient=case.t_transient)
+                    t_transient=case.t_transient, accuracy_summaries=names)
     start = time.perf_counter()
     choice = choose_step(run_point, p, solver, None, resolve_dt(p, build_chain(p), solver))
-    row = {"case": name, "tolerance": tolerance, "dt": choice.dt, "estimate": choice.estimate,
+    row = {"case": name, "tolerance": tolerance, "names": names, "dt": choice.dt,
+           "estimate": choice.estimate,
            "limiting": choice.limiting, "pilot_steps": choice.pilot_steps,
            "pilot_s": time.perf_counter() - start, "error": None}
     if choice.dt >= DEFAULT_DT * (1 - 1e-9):
         r = run_point(p, Solver(dt=choice.dt, t_end=case.t_end, t_transient=case.t_transient),
                       Output(stride=0))
-        err = relative_error(judged(r.summary), ref)
-        row.update(error=float(np.max(err)), worst=ACCURACY_SUMMARIES[int(np.argmax(err))])
+        keep = [ACCURACY_SUMMARIES.index(n) for n in names]
+        err = relative_error(judged(r.summary)[keep], ref[keep], floors(names))
+        row.update(error=float(np.max(err)), worst=names[int(np.argmax(err))])
     return row
 
 
@@ -165,17 +178,20 @@ def auto_table(names, cache: Path, workers: int) -> str:
         if ref is None or fixed is None:
             continue
         reached = float(np.clip(np.max(relative_error(fixed, ref)), *TOLERANCE_RANGE))
-        jobs += [(name, 0.01, ref), (name, reached, ref)]
+        jobs += [(name, 0.01, ACCURACY_SUMMARIES, ref), (name, reached, ACCURACY_SUMMARIES, ref),
+                 (name, 0.01, FIGURE_SUMMARIES, ref)]
     with multiprocessing.Pool(workers) as pool:
         rows = pool.map(auto_row, jobs)
-    lines = ["| case | tolerance | dt auto [s] | estimate (limiting) | pilot steps | measured "
-             "error (largest) | speed-up vs 1e-4 s |", "|---|---|---|---|---|---|---|"]
+    lines = ["| case | tolerance | judged | dt auto [s] | estimate (limiting) | pilot steps | "
+             "measured error (largest) | speed-up vs 1e-4 s |", "|---|---|---|---|---|---|---|---|"]
     for row in rows:
         t_end = CASES[row["case"]].t_end
         steps = row["pilot_steps"] + round(t_end / row["dt"])
         measured = ("not run (dt < 1e-4 s)" if row["error"] is None
                     else f"{100 * row['error']:.2g} % ({row['worst']})")
-        lines.append(f"| {row['case']} | {100 * row['tolerance']:.2g} % | {row['dt']:.3g} | "
+        judged_names = "all" if row["names"] == ACCURACY_SUMMARIES else "+".join(row["names"])
+        lines.append(f"| {row['case']} | {100 * row['tolerance']:.2g} % | {judged_names} | "
+                     f"{row['dt']:.3g} | "
                      f"{100 * row['estimate']:.2g} % ({row['limiting']}) | "
                      f"{row['pilot_steps']} | {measured} | "
                      f"{round(t_end / DEFAULT_DT) / steps:.3g} |")
