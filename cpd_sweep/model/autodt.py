@@ -44,13 +44,28 @@ class AutoStep:
     pilot_dts: tuple
     met: bool = True
     pilot_steps: int = 0
+    pilot_span: float = 0.0  # [s] simulated by the pilot (each of its runs)
+    run_span: float = 0.0  # [s] simulated by the run
 
     def describe(self, tolerance: float) -> str:
         pilots = ", ".join(f"{h:.3g}" for h in self.pilot_dts)
         text = (f"dt auto: {self.dt:.4g} s for tolerance {tolerance:g}, estimated error "
                 f"{self.estimate:.2g} ({self.limiting}, observed order {self.order:.2g}; "
-                f"pilot finest steps {pilots} s)")
+                f"pilot finest steps {pilots} s over {self.pilot_span:g} of "
+                f"{self.run_span:g} s)")
         return text if self.met else text + " - tolerance NOT met at the smallest step allowed"
+
+    @property
+    def short_pilot(self) -> bool:
+        """True if the run goes on well past the pilot (more than twice its span)."""
+        return self.run_span > 2.0 * self.pilot_span
+
+    def horizon_warning(self) -> str:
+        """What a caller should know when the run is much longer than the pilot."""
+        return (f"dt auto: the pilot covered {self.pilot_span:g} s of this {self.run_span:g} s "
+                "run; an error that grows after it (a growing oscillation, a change of "
+                "regime) is not in the estimate: set solver.pilot_time = t_end, or audit a "
+                "sweep (docs/model.md, \"Summary error against dt\")")
 
 
 def nice_floor(dt: float) -> float:
@@ -113,5 +128,7 @@ def choose_step(run, p, solver, start, stable: float) -> AutoStep:
     dt = nice_floor(max(dt, floor))
     at_dt = error * (dt / fine) ** order
     worst = int(np.argmax(at_dt))
+    start_time = start.time if start is not None else 0.0
     return AutoStep(dt, float(at_dt[worst]), solver.accuracy_summaries[worst],
-                    float(order[worst]), tuple(pilots), met, cost)
+                    float(order[worst]), tuple(pilots), met, cost,
+                    pilot.t_end - start_time, solver.t_end - start_time)

@@ -77,6 +77,15 @@ class RunResult:
     step_choice: AutoStep | None = None  # how ``dt = "auto"`` chose dt (else None)
 
 
+def auto_warnings(choice: AutoStep | None, solver: Solver) -> tuple:
+    """The warnings of a ``dt = "auto"`` choice: tolerance not met, a pilot much shorter than
+    the run."""
+    if choice is None:
+        return ()
+    return (((choice.describe(solver.tolerance),) if not choice.met else ())
+            + ((choice.horizon_warning(),) if choice.short_pilot else ()))
+
+
 def chain_table(p, chain: Chain) -> np.ndarray:
     """The kernel's (N_CHAIN_ROWS, n) chain table (layout in ``physics.layout``)."""
     n = chain.n_nodes
@@ -229,7 +238,6 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
         if progress is not None:
             progress(t0 + (step0 + min(last, n_steps)) * dt, solver.t_end)
     chatter = chatter_warning(p, chain, dt, summary[REVERSAL_RATE])
-    warnings = ((chatter,) if chatter else ()) + (
-        (choice.describe(solver.tolerance),) if choice is not None and not choice.met else ())
+    warnings = ((chatter,) if chatter else ()) + auto_warnings(choice, solver)
     return RunResult(traces, summary, Status(status), dt, n_steps, int(meta[M_OUT_OF_RANGE]), n,
                      final_state(y, hist, meta, t0, step0 + n_steps, dt), warnings, choice)

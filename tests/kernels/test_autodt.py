@@ -79,6 +79,7 @@ def test_the_chosen_step_meets_the_tolerance_against_a_finer_reference():
     r = run_point(p, solver, Output(stride=0))
     stable = resolve_dt(p, build_chain(p), Solver(dt="stable", t_end=4.0))
     assert r.step_choice is not None and r.step_choice.met
+    assert any("the pilot covered 1 s of this 4 s run" in w for w in r.warnings), r.warnings
     assert r.dt == r.step_choice.dt <= stable
     assert r.dt < stable  # the tolerance, not the cap, set it: the check below means something
     ref = run_point(p, Solver(dt=r.dt / 4, t_end=4.0, t_transient=2.0), Output(stride=0))
@@ -96,6 +97,7 @@ def test_the_choice_is_recorded_in_the_results_and_a_fixed_step_adds_nothing():
     est = auto["time_step_error_estimate"]
     assert est.attrs["units"] == "1" and est.attrs["tolerance"] == 0.01
     assert est.attrs["limiting_summary"] in ACCURACY_SUMMARIES and float(est) <= 0.01
+    assert auto.attrs["warnings"] == ""  # the pilot spans half the run: no horizon warning
     fixed = simulate(p, Solver(dt=1e-3, t_end=0.1), Output(stride=0))
     assert "time_step" not in fixed and "time_step_error_estimate" not in fixed
 
