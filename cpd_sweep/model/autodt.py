@@ -7,7 +7,8 @@ of an impact period). :func:`cpd_sweep.model.accuracy.richardson` gives each jud
 observed order (1 to 4) and error; the step is the largest meeting the tolerance for all of
 them, never above the stable step. When that step lies below the pilot's finest, the pilot is
 repeated around it (at most :data:`ROUNDS` times), so the choice rests on measured rather than
-extrapolated differences. The step is rounded down to 1, 2, 2.5 or 5 x 10^k s.
+extrapolated differences (each round at most 4x finer than the one before). The step is
+rounded down to 1, 2, 2.5 or 5 x 10^k s.
 
 What the pilot cannot see: an error that grows over a long run (a torsional oscillation that
 takes hundreds of seconds to grow, a chaotic stick-slip cycle). docs/model.md, "Summary error
@@ -24,7 +25,7 @@ import numpy as np
 from cpd_sweep.model.accuracy import floors, judged, richardson, step_for
 from cpd_sweep.model.solver import Output, Status
 
-ROUNDS = 3  # pilots at most
+ROUNDS = 4  # pilots at most
 MIN_FRACTION = 2.0 ** -10  # the step never goes below this fraction of the stable step
 NICE_MANTISSAS = (1.0, 2.0, 2.5, 5.0)
 
@@ -119,7 +120,9 @@ def choose_step(run, p, solver, start, stable: float) -> AutoStep:
         dt = min(stable, step_for(fine, order, error, solver.tolerance))
         if dt >= fine or fine <= floor:
             break
-        h = max(4 * dt, 4 * floor)  # next pilot: its finest step at the choice
+        # next pilot: its finest step at the choice, but at most 4x finer than this one (an
+        # extrapolation from differences that did not shrink is not trusted further)
+        h = max(4 * dt, fine, 4 * floor)
     else:
         if values is None:
             raise ValueError(f"solver.dt = \"auto\": the pilot diverged at every step down to "

@@ -1,9 +1,9 @@
 """The error of every judged summary against dt, for the four paper cases, a few points of each
 figure sweep and the stick-slip cases (docs/model.md, "Summary error against dt").
 
-    python tests/kernels/summary_error_dt.py -j 2 --cache /tmp/summary_error_dt.json
-    python tests/kernels/summary_error_dt.py --cache /tmp/summary_error_dt.json --table   # no runs
-    python tests/kernels/summary_error_dt.py --cache /tmp/summary_error_dt.json --auto    # dt auto
+    python tests/kernels/summary_error_dt.py --table     # the table, from tests/data (no run)
+    python tests/kernels/summary_error_dt.py -j 2 --cache /tmp/sed.json    # measure anew
+    python tests/kernels/summary_error_dt.py --auto -j 2  # dt = "auto" against that table
 
 ``--auto``: for each case the step ``dt = "auto"`` chooses at a 1 % tolerance and at the
 accuracy the default 1e-4 s reaches there (its largest error in the table), and at 1 % on
@@ -35,6 +35,8 @@ from cpd_sweep.model.chain import build_chain
 from cpd_sweep.model.point import resolve_dt, run_point
 from cpd_sweep.model.solver import TOLERANCE_RANGE, Output, Solver
 
+#: the measured runs of docs/model.md (2026-12-21): the table prints from it without a run
+CACHE = Path(__file__).resolve().parents[1] / "data" / "summary_error_dt.json"
 DTS = (1e-3, 5e-4, 2.5e-4, 1e-4)  # s: 1e-3 is dt = "stable" with 20 Hz impacts
 DEFAULT_DT = 1e-4  # s, the shipped files' step
 FIGURE_SUMMARIES = ("Sa", "S1")  # what Figs. 11-15 plot
@@ -201,7 +203,7 @@ def auto_table(names, cache: Path, workers: int) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", help=f"of {', '.join(CASES)} (default all)")
-    ap.add_argument("--cache", type=Path, default=Path("summary_error_dt.json"))
+    ap.add_argument("--cache", type=Path, default=CACHE)
     ap.add_argument("-j", type=int, default=1, help="worker processes")
     ap.add_argument("--table", action="store_true", help="print the table, run nothing")
     ap.add_argument("--auto", action="store_true", help="the dt = \"auto\" table")
