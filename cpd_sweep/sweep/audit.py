@@ -22,6 +22,17 @@ from cpd_sweep.model.solver import Output, Status
 from cpd_sweep.sweep.journal import PointStatus
 
 
+AUDIT_MAX = 100  # output.audit_points allowed [0, AUDIT_MAX]
+
+
+def audit_count(value) -> int:
+    """``output.audit_points`` checked: a whole number in [0, AUDIT_MAX], else ValueError."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= AUDIT_MAX:
+        raise ValueError(f"output.audit_points = {value!r}: must be a whole number of points "
+                         f"to rerun at dt/2, allowed [0, {AUDIT_MAX}]")
+    return value
+
+
 def audit_indices(records: dict, n: int) -> list:
     """Up to ``n`` grid indices of ok points, evenly spread over their sorted indices."""
     ok = sorted(i for i, r in records.items() if r.status == PointStatus.ok)

@@ -35,6 +35,7 @@ from cpd_sweep.model.point import check_start
 from cpd_sweep.model.root_dataset import ROOT_NAMES
 from cpd_sweep.model.solver import Output, Solver, chosen_step
 from cpd_sweep.model.state import State, read_state
+from cpd_sweep.sweep.audit import audit_count
 from cpd_sweep.sweep.axes import MAX_POINTS, parse_axes
 from cpd_sweep.sweep.continuation import Continuation, parse_continuation, point_solver
 from cpd_sweep.sweep.grid import Grid, validate_points, validate_steady
@@ -44,7 +45,6 @@ TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", 
 HEAD_KEYS = ("name", "description", "preset")
 OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis", "path",
                "audit_points")
-AUDIT_MAX = 100  # output.audit_points allowed [0, AUDIT_MAX]
 ANALYSES = ("simulation", "stability")
 # tables that mean nothing to the linear analysis: refused with output.analysis = "stability"
 NOT_FOR_STABILITY = ("solver", "continuation", "initial", "severity")
@@ -175,12 +175,8 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
     save = table.get("save_state", False)
     if not isinstance(save, bool):
         raise ValueError(f"output.save_state = {save!r}: must be true or false")
-    audit = table.get("audit_points", 0)
-    if isinstance(audit, bool) or not isinstance(audit, int) or not 0 <= audit <= AUDIT_MAX:
-        raise ValueError(f"output.audit_points = {audit!r}: must be a whole number of points "
-                         f"to rerun at dt/2, allowed [0, {AUDIT_MAX}]")
     return SweepOutput(out["summary"], out["traces"], stride, ref, save, path=path,
-                       audit_points=audit)
+                       audit_points=audit_count(table.get("audit_points", 0)))
 
 
 def is_chunk_size(value) -> bool:
