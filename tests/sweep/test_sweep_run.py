@@ -12,7 +12,7 @@ from test_sweep_files import TINY, edit
 
 import cpd_sweep
 from cpd_sweep import cli
-from cpd_sweep.model.solver import Status
+from cpd_sweep.model.solver import Status, chosen_step
 from cpd_sweep.sweep.engine import execute
 from cpd_sweep.sweep.sweepfile import parse_sweep
 
@@ -193,7 +193,7 @@ def test_a_point_that_really_diverges_first_leaves_the_time_axis_intact(tmp_path
     text = edit(TINY, "axial_impact_amplitude = [5e3, 0.0]", "bit_mass = [0.01]")
     checked = model.resolve_dt
     monkeypatch.setattr(model, "resolve_dt", lambda p, chain, solver: (
-        checked(p, chain, solver) if solver.dt == "auto" else float(solver.dt)))
+        checked(p, chain, solver) if chosen_step(solver.dt) else float(solver.dt)))
     run = execute(parse_sweep(text), tmp_path / "d.nc", scheduler="synchronous",
                   chunk_size=1, quiet=True)
     ds = xr.load_dataset(run.path)
