@@ -17,6 +17,8 @@ from pathlib import Path
 
 import xarray as xr
 
+from cpd_sweep.calendar_time import from_calendar, to_calendar
+
 # Free space [bytes] under which a failed NetCDF write counts as "disk full": HDF5 reports
 # ENOSPC only as "NetCDF: HDF error", so the folder's free space tells.
 NEARLY_FULL_BYTES = 1 << 20
@@ -78,11 +80,23 @@ def results_format(path: str | Path, key: str = "-o") -> str:
     return RESULT_SUFFIXES[suffix]
 
 
-def open_results(path: str | Path) -> xr.Dataset:
-    """Load a results file or zarr store (by its suffix) into memory."""
-    if results_format(path) == "zarr":
-        return xr.load_dataset(path, engine="zarr")
-    return xr.load_dataset(path)
+def open_results(path: str | Path, *, lazy: bool = False) -> xr.Dataset:
+    """A results file (NetCDF) or zarr store (a ``.zarr`` suffix, or a folder), loaded into
+    memory; ``lazy``: opened only, its arrays read when used (close it, e.g. ``with
+    open_results(path, lazy=True) as ds``). ``time`` in seconds since the start of the run
+    also where the file stores it in calendar form (:mod:`cpd_sweep.calendar_time`); strings
+    as fixed-width ``str`` arrays from either. A store still being written shows the points
+    done so far (``status = pending`` elsewhere)."""
+    path = Path(path)
+    opener = xr.open_dataset if lazy else xr.load_dataset
+    if path.suffix.lower() != ".zarr" and not path.is_dir():
+        return from_calendar(opener(path, decode_times=False))
+    ds = opener(path, engine="zarr", decode_times=False)
+    # zarr gives strings back as numpy's StringDType: as fixed-width str, as NetCDF does
+    text = {n: v.astype(object).astype(str) for n, v in ds.variables.items()
+            if v.dtype.kind == "T"}
+    return from_calendar(ds.assign_coords({n: v for n, v in text.items() if n in ds.coords})
+                         .assign({n: v for n, v in text.items() if n not in ds.coords}))
 
 
 def clear_temporaries(out: str | Path) -> None:
@@ -140,6 +154,7 @@ def _umask() -> int:
 def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file, fsync, ``os.replace``, fsync dir)."""
     path = Path(path)
+    ds = to_calendar(ds)  # the time axis in "s since <epoch>" if the output asks for it
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -171,7 +186,7 @@ def write_zarr(ds: xr.Dataset, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent))
     # fixed-width strings as variable-length ones: zarr v3 specifies only the latter
-    ds = ds.copy().assign({n: v.astype(object) for n, v in ds.data_vars.items()
+    ds = to_calendar(ds).copy().assign({n: v.astype(object) for n, v in ds.data_vars.items()
                            if v.dtype.kind == "U"})
     try:
         with warnings.catch_warnings():  # zarr v3 has no consolidated metadata in its spec

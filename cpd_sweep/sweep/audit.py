@@ -19,7 +19,7 @@ from cpd_sweep.config import merged_params
 from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, relative_error
 from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Status
-from cpd_sweep.sweep.journal import PointStatus
+from cpd_sweep.sweep.records import PointStatus
 
 
 AUDIT_MAX = 100  # output.audit_points allowed [0, AUDIT_MAX]

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from cpd_sweep.calendar_time import EPOCH_ATTR
 from cpd_sweep.io import results_format, write_netcdf
 from cpd_sweep.model.dataset import TIME_ATTRS, provenance_attrs
 from cpd_sweep.model.grading import GRADE_VARS, LEVEL_FLAGS, grade, load_table
@@ -23,14 +24,8 @@ from cpd_sweep.model.regime import regime_variables
 from cpd_sweep.sweep.grid import field_of
 from cpd_sweep.sweep.provenance import parameter_variables, sweep_attrs
 from cpd_sweep.sweep.states import state_data
-from cpd_sweep.sweep.journal import (
-    STATUS_ATTRS,
-    Journal,
-    PointRecord,
-    PointStatus,
-    journal_path,
-    read_journal,
-)
+from cpd_sweep.sweep.journal import Journal, journal_path, read_journal
+from cpd_sweep.sweep.records import STATUS_ATTRS, PointRecord, PointStatus
 
 __all__ = ["build_dataset", "header_for", "read_partial", "results_writer", "write_results",
            # the journal's names, so that one import serves the results-file API
@@ -104,6 +99,19 @@ def build_roots(sweep, points: dict, history: str) -> xr.Dataset:
     return ds
 
 
+def rop_gain(rop: np.ndarray, ds: xr.Dataset, dims: tuple, reference: dict) -> tuple:
+    """The ``rop_gain`` variable ``(dims, values, attrs)``: the rate of penetration ``rop``
+    [m/s] (over the grid, NaN where not known) over that of the point with the ``reference``
+    coordinates and the same other coordinates, minus 1 [1]; ``ds`` gives the axes'
+    coordinates."""
+    rop = xr.DataArray(rop, coords={d: ds[d] for d in dims}, dims=dims)
+    gain = (rop / rop.sel(reference) - 1.0).transpose(*dims)
+    ref = ", ".join(f"{k} = {v!r}" for k, v in reference.items())
+    return dims, gain.values, {
+        "units": "1", "long_name": f"rate of penetration over that of the point with "
+                                   f"{ref} (same other coordinates), minus 1"}
+
+
 def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
     """The results file's Dataset from finished points (grid index -> PointRecord).
 
@@ -175,13 +183,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         coords["time"] = ("time", time_axis, TIME_ATTRS)
     ds = xr.Dataset(data, coords=coords)
     if out.reference:
-        rop = xr.DataArray(by_name["rop"].reshape(shape), coords={d: ds[d] for d in dims},
-                           dims=dims)
-        gain = (rop / rop.sel(out.reference) - 1.0).transpose(*dims)
-        ref = ", ".join(f"{k} = {v!r}" for k, v in out.reference.items())
-        ds["rop_gain"] = (dims, gain.values, {
-            "units": "1", "long_name": f"rate of penetration over that of the point with "
-                                       f"{ref} (same other coordinates), minus 1"})
+        ds["rop_gain"] = rop_gain(by_name["rop"].reshape(shape), ds, dims, out.reference)
     counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
     ds.attrs.update(provenance_attrs())
     ds.attrs.update({
@@ -203,6 +205,7 @@ def build_dataset(sweep, points: dict, history: str) -> xr.Dataset:
         "t_transient": float(solver.t_transient),  # s: start of the summaries' window
         "history": history,
         **sweep_attrs(sweep),  # fixed_parameters, solver_json, trace_stride
+        **({EPOCH_ATTR: out.time_epoch} if out.time_epoch else {}),  # io writes calendar time
     })
     return ds
 
@@ -237,8 +240,12 @@ def results_writer(out: str | Path, sweep):
     ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store."""
     out = Path(out)
     if results_format(out) == "zarr":
+        from cpd_sweep.sweep.summaries import add_summaries
         from cpd_sweep.sweep.zarrstore import LiveStore
-        return LiveStore(out, partial(build_dataset, sweep), sweep.grid.dims, sweep.grid.shape)
+        return LiveStore(out, partial(build_dataset, sweep), sweep.grid.dims, sweep.grid.shape,
+                         reference=sweep.output.reference,
+                         summarise=partial(add_summaries, sweep=sweep) if sweep.summaries
+                         else None)
     return FileWriter(out)
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from cpd_sweep.config import (
     check_preset,
+    file_epoch,
     make_solver,
     merged_params,
     parse_initial,
@@ -44,7 +45,7 @@ TABLES = ("sweep", "params", "axes", "solver", "output", "compute", "severity", 
           "continuation")
 HEAD_KEYS = ("name", "description", "preset")
 OUTPUT_KEYS = ("summary", "traces", "stride", "reference", "save_state", "analysis", "path",
-               "audit_points")
+               "audit_points", "time_epoch")
 ANALYSES = ("simulation", "stability")
 # tables that mean nothing to the linear analysis: refused with output.analysis = "stability"
 NOT_FOR_STABILITY = ("solver", "continuation", "initial", "severity")
@@ -73,7 +74,9 @@ class SweepOutput:
     ``model.root_dataset.leading_root``; ``summary`` is then :data:`ROOT_NAMES`); ``path``:
     the results path when the command line gives none (``.nc`` or ``.zarr``; "" for
     results/<name>.nc); ``audit_points``: ok points rerun at dt/2 after the sweep, the
-    largest relative change of each summary stored as attributes (``sweep.audit``)."""
+    largest relative change of each summary stored as attributes (``sweep.audit``);
+    ``time_epoch``: "" (time in s), or the UDUNITS epoch of the file's calendar-form time
+    axis (:mod:`cpd_sweep.calendar_time`)."""
 
     summary: tuple = SUMMARY_NAMES
     traces: tuple = ()
@@ -83,6 +86,7 @@ class SweepOutput:
     analysis: str = "simulation"
     path: str = ""
     audit_points: int = 0
+    time_epoch: str = ""
 
     @property
     def kernel_output(self) -> Output:
@@ -176,7 +180,8 @@ def _parse_output(table, grid: Grid) -> SweepOutput:
     if not isinstance(save, bool):
         raise ValueError(f"output.save_state = {save!r}: must be true or false")
     return SweepOutput(out["summary"], out["traces"], stride, ref, save, path=path,
-                       audit_points=audit_count(table.get("audit_points", 0)))
+                       audit_points=audit_count(table.get("audit_points", 0)),
+                       time_epoch=file_epoch(table))
 
 
 def is_chunk_size(value) -> bool:

@@ -13,7 +13,7 @@ from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.sweep.audit import audit_indices
 from cpd_sweep.sweep.engine import execute
-from cpd_sweep.sweep.journal import PointStatus
+from cpd_sweep.sweep.records import PointStatus
 from cpd_sweep.sweep.sweepfile import parse_sweep
 
 AUDITED = edit(edit(TINY, 'traces = ["bit_rotary_speed", "weight_on_bit"]\n', ""),
