@@ -21,7 +21,6 @@ from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Status
 from cpd_sweep.sweep.records import PointStatus
 
-
 AUDIT_MAX = 100  # output.audit_points allowed [0, AUDIT_MAX]
 
 

@@ -18,8 +18,8 @@ from cpd_sweep.model.accuracy import (
     step_for,
 )
 from cpd_sweep.model.autodt import nice_floor
-from cpd_sweep.model.params import make_params
 from cpd_sweep.model.chain import build_chain
+from cpd_sweep.model.params import make_params
 from cpd_sweep.model.point import resolve_dt, run_point
 from cpd_sweep.model.solver import Output, Solver, check_solver
 from cpd_sweep.run import simulate
