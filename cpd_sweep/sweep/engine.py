@@ -20,6 +20,7 @@ from cpd_sweep.lock import output_lock
 from cpd_sweep.model.dataset import GitQuery
 from cpd_sweep.model.outputs import TRACE_NAMES
 from cpd_sweep.sweep import store
+from cpd_sweep.sweep.audit import audit
 from cpd_sweep.sweep.journal import Journal, check_resumable, journal_path
 from cpd_sweep.sweep.records import PointStatus
 from cpd_sweep.sweep.continuation import line_segments, run_segment, segment_size
@@ -222,6 +223,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         history, attrs = provenance(journal.header, journal.history())
         ds = add_summaries(store.build_dataset(sweep, journal.points, history, git), sweep)
         ds.attrs.update(attrs)
+        ds.attrs.update(audit(sweep, journal.points, quiet))  # [output] audit_points
         writer.finish(ds)
     finally:
         writer.close()
