@@ -76,8 +76,11 @@ def test_version_commit_and_dirty_flag(written):
     a = written.attrs
     assert a["cpd_sweep_version"] == cpd_sweep.__version__
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
-                          text=True).stdout.strip()
-    assert a["git_commit"] == head
+                          text=True)
+    if head.returncode != 0:  # a copy outside a checkout (e.g. the mutation runs' copies)
+        assert (a["git_commit"], a["git_dirty"]) == ("unknown", "unknown")
+        return
+    assert a["git_commit"] == head.stdout.strip()
     clean = subprocess.run(["git", "-C", str(ROOT), "diff", "--quiet", "HEAD"]).returncode == 0
     assert a["git_dirty"] == ("false" if clean else "true")
 
