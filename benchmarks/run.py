@@ -236,7 +236,7 @@ def report(res: dict) -> str:
                            f"{r['simulated_s']:.3g} s simulated in {r['seconds']:.3g} s wall) | "
                            f"{r['nodes']} | "
                            f"wall s per simulated s | {_f(r.get('wall_per_simulated_s'))} | "
-                           f"{fc['ours_wall_per_simulated_s_auto']:.2g} (dt auto "
+                           f"{fc['ours_wall_per_simulated_s_auto']:.2g} (dt stable "
                            f"{fc['dt_auto']:g}) | {_f(r.get('speedup_vs_auto'), '{:.2g}x')} |")
     if "counts" in lim:
         cn, tr, dg, pt, lp = lim["counts"], lim["triad"], lim["dgemm"], lim["ports"], lim["loops"]
@@ -332,7 +332,7 @@ def targets(res: dict) -> dict:
                                            "met": "n/a"}
             continue
         r = rows[0]
-        out[f"x faster than {peer} (1 s smooth, equal accuracy, ours dt auto = 1e-3)"] = {
+        out[f"x faster than {peer} (1 s smooth, equal accuracy, ours dt stable = 1e-3)"] = {
             "value": f"kernel {_f(r['speedup_kernel'], '{:.0f}')}x, run_point "
                      f"{_f(r['speedup_run_point'], '{:.2f}')}x",
             "target": f">= {TARGETS[key]:g}x",
