@@ -45,6 +45,7 @@ def test_richardson_trusts_no_extrapolation_where_the_differences_grow():
     assert error[0] == pytest.approx(0.03 / 0.98)  # the larger difference, unreduced
 
 
+@pytest.mark.needs_jit  # pilots of many runs: minutes in pure Python
 def test_richardson_estimates_the_rk4_error_of_the_linear_chain():
     # bit law off: the chain is linear, its exact solution is the matrix exponential
     # (test_convergence.exact_linear_solution), so the error of each step is known exactly.
@@ -67,6 +68,7 @@ def test_richardson_estimates_the_rk4_error_of_the_linear_chain():
     assert np.all(np.abs(estimate / known - 1) < 0.1), (estimate, known)
 
 
+@pytest.mark.needs_jit  # pilots of many runs: minutes in pure Python
 def test_the_chosen_step_meets_the_tolerance_against_a_finer_reference():
     # steady cutting (soft rock, impacts too small to switch anything, as the smooth delay
     # problem of test_convergence); the pilot covers 0-1 s, the run's window is 2-4 s, and
@@ -89,6 +91,7 @@ def test_the_chosen_step_meets_the_tolerance_against_a_finer_reference():
     assert np.max(err) <= r.step_choice.estimate * 3
 
 
+@pytest.mark.needs_jit  # pilots of many runs: minutes in pure Python
 def test_the_choice_is_recorded_in_the_results_and_a_fixed_step_adds_nothing():
     p = {"bit_rock_law": "none", "element_length": 200.0}
     auto = simulate(p, Solver(dt="auto", t_end=1.0, pilot_time=0.5), Output(stride=0))
@@ -137,6 +140,7 @@ def test_the_judged_summaries_can_be_chosen_and_bad_names_are_refused():
             make_solver({"dt": "auto", "accuracy_summaries": bad})
 
 
+@pytest.mark.needs_jit  # pilots of many runs: minutes in pure Python
 def test_judging_fewer_summaries_allows_a_step_no_smaller():
     p = make_params({"intrinsic_specific_energy": 50e6, "contact_stress": 50e6,
                      "axial_impact_amplitude": 1e3, "torsional_impact_amplitude": 100.0,

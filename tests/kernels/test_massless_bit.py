@@ -280,6 +280,7 @@ def test_the_step_limit_is_where_rk4_on_the_massless_bit_goes_unstable(monkeypat
     assert growth[0] < 1e-9 and growth[1] > 1e-6, growth
 
 
+@pytest.mark.needs_jit  # 97 s in pure Python; the steady test covers the hook there
 def test_a_restart_of_the_massless_bit_is_the_long_run_bit_for_bit():
     # the solved speeds live in the state's slots (the last step's, read for the bit's
     # acceleration): continued from a saved state in stick-slip, the run is the one long run
