@@ -158,6 +158,9 @@ def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
     metadata) once per variable: about half of the write of a sweep's ~100 variables (most
     of them 0-d fixed parameters; benchmarks/README.md, "Short sweeps"). Falls back to the
     plain call for dask-backed data or an xarray without these internals."""
+    def plain():
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
+
     try:
         from xarray.backends import NetCDF4DataStore
         from xarray.backends.common import ArrayWriter
@@ -165,14 +168,10 @@ def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
             from xarray.backends import writers as api
         except ImportError:  # before: the same functions in backends.api
             from xarray.backends import api
-        _validate_attrs, _validate_dataset_names = api._validate_attrs, \
-            api._validate_dataset_names
-        dump_to_store = api.dump_to_store
-    except (ImportError, AttributeError):
-        ArrayWriter = None
-    if ArrayWriter is None or ds.chunks:
-        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        return
+    except ImportError:
+        return plain()
+    if ds.chunks:
+        return plain()
 
     class DefineFirst(ArrayWriter):
         """Keeps the writes (numpy data only) until :meth:`sync`."""
@@ -187,17 +186,17 @@ def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
                 target[region if region else ...] = source
 
     try:
-        _validate_dataset_names(ds)
-        _validate_attrs(ds, "netcdf4", False)
+        api._validate_dataset_names(ds)
+        api._validate_attrs(ds, "netcdf4", False)
         store = NetCDF4DataStore.open(str(path), mode="w", format="NETCDF4")
         try:
             writer = DefineFirst()
-            dump_to_store(ds, store, writer, encoding=encoding)
+            api.dump_to_store(ds, store, writer, encoding=encoding)
             writer.sync()
         finally:
             store.close()
-    except (TypeError, AttributeError):  # xarray's internals changed their signatures
-        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
+    except (TypeError, AttributeError):  # xarray's internals moved or changed their signatures
+        plain()
 
 
 def write_netcdf(ds: xr.Dataset, path: str | Path, *, float32: bool = False) -> Path:

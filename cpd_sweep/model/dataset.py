@@ -104,17 +104,6 @@ class GitQuery:
         return self._result
 
 
-def git_commit() -> str:
-    """The source tree's git commit, or "unknown" outside a checkout."""
-    return GitQuery().result()[0]
-
-
-def git_dirty() -> str:
-    """"true" if the source tree has uncommitted changes to tracked files, "false" if not,
-    "unknown" outside a checkout."""
-    return GitQuery().result()[1]
-
-
 @functools.lru_cache(maxsize=1)
 def host_cpu() -> str:
     """The CPU model and logical CPU count of this machine."""

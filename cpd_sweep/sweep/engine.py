@@ -153,7 +153,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
     if todo and not quiet:
         print(starting_line(sweep.name, compute, len(todo), len(on_disk), not stability),
               file=sys.stderr, flush=True)
-    writer = store.results_writer(out, sweep)  # NetCDF at the end, or a zarr store as it goes
+    writer = store.results_writer(out, sweep, git)  # NetCDF at the end, or zarr as it goes
     t_client = time.perf_counter()
     with scheduler_client(compute, warm=bool(todo) and not stability, quiet=quiet) as client:
         t_client = time.perf_counter() - t_client

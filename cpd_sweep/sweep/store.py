@@ -238,14 +238,16 @@ class FileWriter:
         """Called when the run stops before :meth:`finish`."""
 
 
-def results_writer(out: str | Path, sweep):
+def results_writer(out: str | Path, sweep, git=None):
     """The writer the engine feeds for the output ``out``: :class:`FileWriter` for NetCDF,
-    ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store."""
+    ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store; ``git``: the
+    run's :class:`cpd_sweep.model.dataset.GitQuery`, answered once for every live write."""
     out = Path(out)
     if results_format(out) == "zarr":
         from cpd_sweep.sweep.summaries import add_summaries
         from cpd_sweep.sweep.zarrstore import LiveStore
-        return LiveStore(out, partial(build_dataset, sweep), sweep.grid.dims, sweep.grid.shape,
+        return LiveStore(out, partial(build_dataset, sweep, git=git), sweep.grid.dims,
+                         sweep.grid.shape,
                          reference=sweep.output.reference,
                          summarise=partial(add_summaries, sweep=sweep) if sweep.summaries
                          else None)
