@@ -15,11 +15,10 @@ import sys
 
 import numpy as np
 
-from cpd_sweep.config import merged_params
 from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, relative_error
-from cpd_sweep.model.point import run_point
-from cpd_sweep.model.solver import Output, Status
+from cpd_sweep.model.solver import Output
 from cpd_sweep.sweep.records import PointStatus
+from cpd_sweep.sweep.tasks import _point_record
 
 AUDIT_MAX = 100  # output.audit_points allowed [0, AUDIT_MAX]
 
@@ -43,13 +42,14 @@ def audit_indices(records: dict, n: int) -> list:
 
 def rerun_change(sweep, index: int, record) -> np.ndarray:
     """Relative change of each judged summary of point ``index`` rerun at ``record.dt / 2``."""
-    p = merged_params(sweep.preset, sweep.grid.overrides(index), prefix="")
     solver = dataclasses.replace(sweep.solver, dt=record.dt / 2)
-    start = sweep.start if p.initial_state == "file" else None
-    r = run_point(p, solver, Output(stride=0), start)
-    if r.status != Status.ok:
+    # the sweep's own point runner: a rerun that raises is a failed record, not an exception
+    # that would lose the finished results
+    rerun = _point_record(index, sweep.grid.overrides(index), sweep.preset, solver,
+                          Output(stride=0), (), sweep.start)
+    if rerun.status != PointStatus.ok:
         return np.full(len(ACCURACY_SUMMARIES), np.inf)
-    return relative_error(judged(r.summary), judged(record.summary))
+    return relative_error(judged(rerun.summary), judged(record.summary))
 
 
 def audit(sweep, records: dict, quiet: bool = False) -> dict:
