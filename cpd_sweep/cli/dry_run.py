@@ -3,8 +3,9 @@ from __future__ import annotations
 
 
 
-def dry_run(sweep, args) -> int:
-    """``--dry-run``: the grid, cost, output size and memory of a sweep; runs nothing."""
+def dry_run(sweep, args, chunk_size=None) -> int:
+    """``--dry-run``: the grid, cost, output size and memory of a sweep; runs nothing;
+    ``chunk_size``: ``--chunk-size`` checked (None, "auto" or a whole number)."""
     from cpd_sweep.sweep.schedule import _duration
     from cpd_sweep.sweep.grid import NS_PER_STATE_STEP, point_costs
     from cpd_sweep.sweep.preflight import available_memory, check_sweep, format_bytes, sweep_memory
@@ -16,7 +17,7 @@ def dry_run(sweep, args) -> int:
     workers = 1 if sched == "synchronous" else args.workers or c.workers
     from cpd_sweep.sweep.engine import default_output
     target = args.output or default_output(sweep)
-    compute = Compute(sched, workers, args.chunk_size or c.chunk_size)
+    compute = Compute(sched, workers, chunk_size or c.chunk_size)
     stability = out.analysis == "stability"
     costs = None if stability else point_costs(grid, sweep.preset, sweep.solver, exact=True)
     print(f"{sweep.name}: {sweep.description} ({args.file}, sha256 {sweep.sha256[:12]})")

@@ -190,7 +190,7 @@ def sweep(args, given, chunk_size) -> int:
         if args.resume and args.fresh:
             raise ValueError("--resume and --fresh exclude each other")
         if args.dry_run:
-            return dry_run(sweep, args)
+            return dry_run(sweep, args, chunk_size)
         run = execute(sweep, args.output, scheduler=args.scheduler, workers=args.workers,
                       chunk_size=chunk_size, resume=args.resume, fresh=args.fresh,
                       extend=args.extend, quiet=args.quiet, command=command_line(given))

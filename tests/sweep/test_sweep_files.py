@@ -160,6 +160,15 @@ def test_dry_run_prints_size_cost_and_runs_nothing(tmp_path, capsys, monkeypatch
     assert not (tmp_path / "results").exists()
 
 
+
+def test_dry_run_takes_a_chunk_size_from_the_command_line(tmp_path, capsys, monkeypatch):
+    # the checked --chunk-size (an int), not its text: "4" crashed the memory estimate
+    monkeypatch.chdir(tmp_path)
+    f = tmp_path / "tiny.toml"
+    f.write_text(TINY)
+    assert cli.main([str(f), "--dry-run", "--chunk-size", "3"]) == 0
+    assert "grid: 4 points" in capsys.readouterr().out
+
 # The paper's values (Sec. 3, 4.1, 4.2); CPD = Fa 5 kN, Ft 1000 N m, 20 Hz.
 MODE = {"axial_impact_amplitude": (0.0, 5e3), "torsional_impact_amplitude": (0.0, 1000.0),
         "impact_frequency": (20.0, 20.0)}
