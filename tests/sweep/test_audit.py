@@ -59,3 +59,23 @@ def test_no_audit_without_the_key(tmp_path):
 def test_a_bad_audit_count_is_refused(bad):
     with pytest.raises(ValueError, match=r"output\.audit_points = .*allowed \[0, 100\]"):
         parse_sweep(edit(AUDITED, "audit_points = 2", f"audit_points = {bad}"))
+
+
+def test_a_rerun_that_raises_loses_no_result(tmp_path, monkeypatch):
+    # the audit runs after every point is on disk: a failing rerun is an infinite change in
+    # the attributes, never an exception that would leave no results file
+    from cpd_sweep.sweep import audit as audit_module
+    from cpd_sweep.sweep import tasks
+    real = tasks.run_point
+
+    def fails_at_half_step(p, solver, *args):
+        if isinstance(solver.dt, float) and solver.dt < 2e-4:  # not the warm-up's "stable"
+            raise RuntimeError("rerun failed")
+        return real(p, solver, *args)
+
+    monkeypatch.setattr(tasks, "run_point", fails_at_half_step)
+    monkeypatch.setattr(audit_module, "run_point", fails_at_half_step, raising=False)
+    out = tmp_path / "a.nc"
+    run = execute(parse_sweep(AUDITED), out, scheduler="synchronous", quiet=True)
+    assert out.exists() and (run.dataset.status == PointStatus.ok).all()
+    assert run.dataset.attrs["convergence_audit_max_change"] == np.inf
