@@ -1,7 +1,8 @@
 """The sweep's convergence audit (``[output] audit_points = n``): after the points are on disk,
 ``n`` ok points spread evenly over the grid are rerun in the driver at half their step, and the
-largest relative change of each judged summary (``model.accuracy``) over them is stored as
-attributes of the results and said on stderr. A change near the tolerance, or far above the
+largest relative change of each summary the sweep's step is judged by (its
+``solver.accuracy_summaries``, default all of ``model.accuracy.ACCURACY_SUMMARIES``) over them
+is stored as attributes of the results and said on stderr. A change near the tolerance, or far above the
 error the step was meant to have, says the sweep's step is not converged there.
 
 Attributes: ``convergence_audit`` (a sentence: points, steps, the largest change and where),
@@ -15,7 +16,7 @@ import sys
 
 import numpy as np
 
-from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, relative_error
+from cpd_sweep.model.accuracy import floors, judged, relative_error
 from cpd_sweep.model.solver import Output
 from cpd_sweep.sweep.records import PointStatus
 from cpd_sweep.sweep.tasks import _point_record
@@ -41,15 +42,18 @@ def audit_indices(records: dict, n: int) -> list:
 
 
 def rerun_change(sweep, index: int, record) -> np.ndarray:
-    """Relative change of each judged summary of point ``index`` rerun at ``record.dt / 2``."""
+    """Relative change of each summary the sweep judges (``solver.accuracy_summaries``) of
+    point ``index`` rerun at ``record.dt / 2``."""
+    names = sweep.solver.accuracy_summaries
     solver = dataclasses.replace(sweep.solver, dt=record.dt / 2)
     # the sweep's own point runner: a rerun that raises is a failed record, not an exception
     # that would lose the finished results
     rerun = _point_record(index, sweep.grid.overrides(index), sweep.preset, solver,
                           Output(stride=0), (), sweep.start)
     if rerun.status != PointStatus.ok:
-        return np.full(len(ACCURACY_SUMMARIES), np.inf)
-    return relative_error(judged(rerun.summary), judged(record.summary))
+        return np.full(len(names), np.inf)
+    return relative_error(judged(rerun.summary, names), judged(record.summary, names),
+                          floors(names))
 
 
 def audit(sweep, records: dict, quiet: bool = False) -> dict:
@@ -58,17 +62,18 @@ def audit(sweep, records: dict, quiet: bool = False) -> dict:
     picks = audit_indices(records, sweep.output.audit_points)
     if not picks:
         return {}
+    names = sweep.solver.accuracy_summaries
     changes = np.array([rerun_change(sweep, i, records[i]) for i in picks])
     worst = changes.max(axis=0)
     k = int(np.argmax(worst))
     where = picks[int(np.argmax(changes[:, k]))]
     steps = sorted({float(records[i].dt) for i in picks})
     text = (f"{len(picks)} points rerun at dt/2 (dt {', '.join(f'{s:.3g}' for s in steps)} s): "
-            f"largest relative summary change {worst[k]:.2g} ({ACCURACY_SUMMARIES[k]} at "
+            f"largest relative summary change {worst[k]:.2g} ({names[k]} at "
             f"{sweep.grid.describe(where)}); points {', '.join(map(str, picks))}")
     if not quiet:
         print(f"{sweep.name}: convergence audit: {text}", file=sys.stderr, flush=True)
     attrs = {"convergence_audit": text, "convergence_audit_max_change": float(worst[k])}
     attrs.update({f"convergence_audit_{name}": float(v)
-                  for name, v in zip(ACCURACY_SUMMARIES, worst)})
+                  for name, v in zip(names, worst)})
     return attrs

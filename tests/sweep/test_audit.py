@@ -79,3 +79,17 @@ def test_a_rerun_that_raises_loses_no_result(tmp_path, monkeypatch):
     run = execute(parse_sweep(AUDITED), out, scheduler="synchronous", quiet=True)
     assert out.exists() and (run.dataset.status == PointStatus.ok).all()
     assert run.dataset.attrs["convergence_audit_max_change"] == np.inf
+
+
+def test_the_audit_judges_the_sweeps_own_summaries(tmp_path):
+    # solver.accuracy_summaries = ["S1", "rop"]: only those are judged, with their own floors
+    text = edit(AUDITED, "t_transient = 0.1",
+                't_transient = 0.1\naccuracy_summaries = ["S1", "rop"]')
+    run = execute(parse_sweep(text), tmp_path / "s.nc", scheduler="synchronous", quiet=True)
+    attrs = run.dataset.attrs
+    judged_keys = {k for k in attrs if k.startswith("convergence_audit_")} - {
+        "convergence_audit_max_change"}
+    assert judged_keys == {"convergence_audit_S1", "convergence_audit_rop"}
+    assert attrs["convergence_audit_max_change"] == max(attrs["convergence_audit_S1"],
+                                                        attrs["convergence_audit_rop"])
+    assert "(S1 at" in attrs["convergence_audit"] or "(rop at" in attrs["convergence_audit"]
