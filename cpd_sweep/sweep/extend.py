@@ -59,6 +59,8 @@ def _records(ds, where: np.ndarray, traces: tuple) -> dict:
             for n in (*SUMMARY_NAMES, *traces, "status", "message", "dt", "n_steps",
                       "n_nodes", "history_out_of_range")}
     summary = np.stack([flat[n].astype(np.float64) for n in SUMMARY_NAMES])
+    dt_error = (ds["dt_error_estimate"].values.reshape(where.size) if "dt_error_estimate" in ds
+                else np.full(where.size, np.nan))  # dt = "auto" sweeps only
     t = np.asarray(ds["time"].values, np.float64) if traces else None
     points = {}
     for i, j in enumerate(where.tolist()):
@@ -68,7 +70,8 @@ def _records(ds, where: np.ndarray, traces: tuple) -> dict:
         points[j] = PointRecord(j, int(flat["status"][i]), str(flat["message"][i]),
                                 summary[:, i].copy(), t, tr, float(flat["dt"][i]),
                                 int(flat["n_steps"][i]), int(flat["n_nodes"][i]),
-                                int(flat["history_out_of_range"][i]))
+                                int(flat["history_out_of_range"][i]),
+                                dt_error=float(dt_error[i]))
     return points
 
 

@@ -44,6 +44,9 @@ class PointRecord:
     traces : float32 (n_traces, n_time) or None; dt [s]; n_steps; n_nodes;
     history_out_of_range : count of clamped delay look-ups; elapsed : wall time in run_point [s]
     state : the point's final ``state.State`` (``output.save_state``, points that ended ok)
+    dt_error : ``dt = "auto"``: the pilot's estimated largest relative error of the judged
+        summaries at ``dt`` [1] (``model.autodt.AutoStep.estimate``); NaN for a fixed or
+        "stable" step and for a point that failed before its step was chosen
     """
 
     index: int
@@ -58,6 +61,7 @@ class PointRecord:
     history_out_of_range: int = 0
     elapsed: float = 0.0
     state: State | None = None
+    dt_error: float = float("nan")
 
 
 def encode_point(r: PointRecord) -> bytes:
@@ -67,7 +71,7 @@ def encode_point(r: PointRecord) -> bytes:
     state_meta, state_bytes = encode_state(r.state)
     meta = json.dumps(dict(index=r.index, status=r.status, message=r.message, dt=r.dt,
                            n_steps=r.n_steps, n_nodes=r.n_nodes, elapsed=r.elapsed,
-                           history_out_of_range=r.history_out_of_range,
+                           history_out_of_range=r.history_out_of_range, dt_error=r.dt_error,
                            n_summary=r.summary.size, n_time=n_time, n_traces=n_tr,
                            state=state_meta)).encode()
     parts = [struct.pack("<I", len(meta)), meta, np.ascontiguousarray(r.summary, "<f8").tobytes()]
@@ -95,4 +99,5 @@ def decode_point(payload: bytes) -> PointRecord:
     return PointRecord(meta["index"], meta["status"], meta["message"], summary, t, traces,
                        meta["dt"], meta["n_steps"], meta["n_nodes"],
                        meta["history_out_of_range"], meta["elapsed"],
-                       decode_state(meta.get("state"), payload, off))
+                       decode_state(meta.get("state"), payload, off),
+                       meta.get("dt_error", float("nan")))  # absent in older journals

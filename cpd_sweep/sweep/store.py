@@ -113,6 +113,18 @@ def rop_gain(rop: np.ndarray, ds: xr.Dataset, dims: tuple, reference: dict) -> t
                                    f"{ref} (same other coordinates), minus 1"}
 
 
+def dt_error_attrs(solver) -> dict:
+    """The attributes of ``dt_error_estimate`` (a ``dt = "auto"`` sweep's per-point error
+    estimate, ``PointRecord.dt_error``)."""
+    return {"units": "1", "long_name": "estimated largest relative error of the judged "
+            "summaries at the point's dt (dt = auto pilot, Richardson)",
+            "tolerance": float(solver.tolerance),
+            "accuracy_summaries": " ".join(solver.accuracy_summaries),
+            "pilot_time": float(solver.pilot_time),
+            "comment": "NaN where the point failed before its step was chosen; over "
+                       "solver.tolerance where the tolerance was not met (see message)"}
+
+
 def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     """The results file's Dataset from finished points (grid index -> PointRecord).
 
@@ -129,7 +141,7 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     status = np.full(n, PointStatus.pending, np.int8)
     message = np.full(n, "pending", dtype=object)
     summary = np.full((len(SUMMARY_NAMES), n), np.nan)
-    dt, n_steps = np.full(n, np.nan), np.zeros(n, np.int64)
+    dt, dt_error, n_steps = np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, np.int64)
     n_nodes, clamped = np.zeros(n, np.int32), np.zeros(n, np.int64)
     n_time = header_for(sweep)["n_time"]
     traces = np.full((len(out.traces), n, n_time), np.nan, np.float32)
@@ -137,6 +149,7 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
         status[i], message[i], summary[:, i] = r.status, r.message, r.summary
         dt[i], n_steps[i], n_nodes[i], clamped[i] = r.dt, r.n_steps, r.n_nodes, \
             r.history_out_of_range
+        dt_error[i] = r.dt_error
         if n_time and r.traces is not None:
             traces[:, i, :] = r.traces
     # the solver's sample times, as the kernel computes them (step * dt), not a record's: a
@@ -173,6 +186,8 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     data["status"] = grid_var(status, STATUS_ATTRS)
     data["message"] = grid_var(message, {"long_name": "why a point failed, or a warning"})
     data["dt"] = grid_var(dt, {"units": "s", "long_name": "RK4 time step of the point"})
+    if solver.dt == "auto":  # only then: fixed and "stable" steps keep their files as they were
+        data["dt_error_estimate"] = grid_var(dt_error, dt_error_attrs(solver))
     data["n_steps"] = grid_var(n_steps, {"units": "1", "long_name": "RK4 steps"})
     data["n_nodes"] = grid_var(n_nodes, {"units": "1", "long_name": "lumped nodes incl. bit"})
     data["history_out_of_range"] = grid_var(clamped, {

@@ -108,7 +108,8 @@ def _point_record(index, overrides, preset, solver, output, trace_rows,
         r.traces[0].copy() if has else None,
         r.traces[list(trace_rows)].astype("float32") if has else None, r.dt, r.n_steps,
         r.n_nodes, r.history_out_of_range, time.perf_counter() - start,
-        r.final_state if keep_state and not bad else None)
+        r.final_state if keep_state and not bad else None,
+        r.step_choice.estimate if r.step_choice is not None else float("nan"))
 
 
 def root_chunk(points: list, preset: str | None) -> list:
