@@ -195,7 +195,7 @@ ROWS = [
     ("cli --scheduler gpu", SWEEP, ["--scheduler", "gpu"], ["--scheduler = 'gpu'"]),
     ("cli --scheduler gpu dry run", SWEEP, ["--scheduler", "gpu", "--dry-run"],
      ["--scheduler = 'gpu'"]),
-    ("cli --workers 0", SWEEP, ["--workers", "0"], ["--workers 0"]),
+    ("cli --workers 0", SWEEP, ["--workers", "0"], ["argument --workers: '0'", ">= 1"]),
     ("cli --workers x", SWEEP, ["--workers", "x"], ["argument --workers"]),
     ("cli --max-points 0", SWEEP, ["--max-points", "0"], ["argument --max-points"]),
     ("cli --max-points 3", SWEEP, ["--max-points", "3"], ["axes: the grid has 4 points", "3"]),

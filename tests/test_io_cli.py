@@ -143,3 +143,13 @@ def test_strings_are_written_uncompressed_and_numbers_compressed():
     enc = encoding_for(ds)
     assert "zlib" not in enc["axial_band"] and "zlib" not in enc["label"]
     assert enc["Sa"]["zlib"] is True
+
+
+@pytest.mark.parametrize("command", ["sweep", "calibrate"])
+def test_workers_is_checked_by_the_parser_for_every_command(command, capsys):
+    # one check (cli.common.count) for the sweep and calibrate commands alike
+    from cpd_sweep.cli import main
+    with pytest.raises(SystemExit) as exc:
+        main([command, "no_such_file.toml", "--workers", "0"])
+    assert exc.value.code == 2
+    assert "argument --workers: '0': must be a whole number >= 1" in capsys.readouterr().err

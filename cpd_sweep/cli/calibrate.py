@@ -37,8 +37,6 @@ def main(args) -> int:
     try:
         check_scheduler(args.scheduler, "--scheduler")
         cal = load_calibration(args.file)
-        if args.workers is not None and args.workers < 1:
-            raise ValueError(f"--workers {args.workers}: must be >= 1")
         start = time.perf_counter()
         res = calibrate(cal, args.output, scheduler=args.scheduler, workers=args.workers,
                         quiet=args.quiet)

@@ -16,7 +16,7 @@ class Parser(argparse.ArgumentParser):
 
 
 def count(text: str) -> int:
-    """A whole number >= 1 (``--max-points``; also ``1e7``)."""
+    """A whole number >= 1 (``--max-points``, ``--workers``; also ``1e7``)."""
     try:
         value = float(text)
     except ValueError:
@@ -32,7 +32,8 @@ def add_compute(p, scheduler_default: str | None) -> None:
                    help="threads (the sweep default), distributed (a LocalCluster), "
                         "synchronous, processes, or the address tcp://host:port of a running "
                         "dask scheduler")
-    p.add_argument("--workers", type=int, default=None, help="local workers (default 2)")
+    p.add_argument("--workers", type=count, default=None,
+                   help="local workers (default 2)")
 
 
 def command_line(given) -> str:

@@ -185,8 +185,6 @@ def sweep(args, given, chunk_size) -> int:
         if args.scheduler is not None:
             check_scheduler(args.scheduler, "--scheduler")
         sweep = load_sweep(args.file, args.max_points or MAX_POINTS)
-        if args.workers is not None and args.workers < 1:
-            raise ValueError(f"--workers {args.workers}: must be >= 1")
         if args.resume and args.fresh:
             raise ValueError("--resume and --fresh exclude each other")
         if args.dry_run:
