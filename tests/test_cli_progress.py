@@ -56,3 +56,37 @@ def test_calibrate_help_names_the_shipped_calibration_files(capsys):
     root = Path(__file__).resolve().parents[1]
     for name in ("paper_steady.toml", "paper_steady_long.toml", "paper_rest.toml"):
         assert name in text and (root / "sweeps" / "calibration" / name).is_file()
+
+
+def test_sweep_and_run_progress_share_one_pacing(monkeypatch):
+    # sweep.pacing: a line at most every 2 s (0.2 s on a terminal, rewritten in place), the
+    # last always; a fake clock ticking 0.7 s per reading
+    import io
+    import itertools
+    import time
+    from types import SimpleNamespace
+
+    from cpd_sweep.cli.runs import RunProgress
+    from cpd_sweep.sweep.schedule import Progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    clock = itertools.count(0.0, 0.7)
+    monkeypatch.setattr(time, "perf_counter", lambda: next(clock))
+    sweep = Progress("sw", 10, 2, 1, False, io.StringIO())
+    sweep.begin()
+    for k in range(8):
+        sweep.update([SimpleNamespace(status=k % 3)])
+    assert sweep.stream.getvalue() == (
+        "sw: 5/10 points, 1.43 points/s, ETA 3.5 s, 3 failed\n"
+        "sw: 8/10 points, 1.43 points/s, ETA 1.4 s, 5 failed\n"
+        "sw: 10/10 points, 1.43 points/s, ETA 0 s, 6 failed\n")
+    run = RunProgress("run", Terminal())
+    for t in (0.0, 0.5, 5.0):
+        run(t, 5.0)
+    run.close()
+    assert run.stream.getvalue() == ("\rrun: t = 0 of 5 s simulated, 0 s/s, ETA ?"
+                                     "\rrun: t = 0.5 of 5 s simulated, 0.357 s/s, ETA 13 s"
+                                     "\rrun: t = 5 of 5 s simulated, 2.38 s/s, ETA 0 s\n")

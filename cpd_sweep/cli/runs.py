@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 from cpd_sweep.cli.common import add_compute, command_line, count, error
+from cpd_sweep.sweep.pacing import Pacer
 
 SWEEP_ONLY = ("dry_run", "resume", "fresh", "extend", "scheduler", "workers", "chunk_size",
               "max_points")
@@ -102,28 +103,22 @@ def main(args, given) -> int:
     return case(args, given)
 
 
-class RunProgress:
-    """Simulated time done of the total, speed and ETA of one run on stderr, throttled as a
-    sweep's progress (every 2 s, or 0.2 s on a terminal)."""
+class RunProgress(Pacer):
+    """Simulated time done of the total, speed and ETA of one run on stderr, paced as a
+    sweep's progress (``sweep.pacing``: every 2 s, or 0.2 s on a terminal)."""
 
     def __init__(self, name: str, stream=None):
-        self.name, self.stream = name, stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.start = self.last = time.perf_counter()
-        self.shown = False
+        super().__init__(stream)
+        self.name, self.shown = name, False
 
     def __call__(self, t: float, t_end: float) -> None:
         from cpd_sweep.sweep.schedule import _duration
         now = time.perf_counter()
-        if now - self.last < (0.2 if self.tty else 2.0) and t < t_end:
+        if not self.due(now, t >= t_end):
             return
-        self.last = now
-        rate = t / max(now - self.start, 1e-9)  # simulated s per wall s
-        eta = (t_end - t) / rate if rate > 0 else float("inf")
-        line = (f"{self.name}: t = {t:.4g} of {t_end:g} s simulated, {rate:.3g} s/s, "
-                f"ETA {_duration(eta)}")
-        self.stream.write("\r" + line if self.tty else line + "\n")
-        self.stream.flush()
+        rate, eta = self.rate_eta(now, t, t_end - t)  # simulated s per wall s
+        self.show(f"{self.name}: t = {t:.4g} of {t_end:g} s simulated, {rate:.3g} s/s, "
+                  f"ETA {_duration(eta)}")
         self.shown = True
 
     def close(self) -> None:

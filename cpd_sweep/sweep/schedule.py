@@ -20,6 +20,7 @@ from contextlib import contextmanager
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.stability import known_limits
 from cpd_sweep.sweep.grid import cost_groups, point_costs
+from cpd_sweep.sweep.pacing import Pacer
 from cpd_sweep.sweep.records import PointRecord, PointStatus
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_address
 from cpd_sweep.sweep.tasks import _nan_summary, run_chunk
@@ -74,29 +75,23 @@ def chunked(todo: list, size: int) -> list:
     return [todo[k::n] for k in range(n)]
 
 
-class Progress:
-    """Points done of total, rate, ETA and failures on stderr (throttled)."""
+class Progress(Pacer):
+    """Points done of total, rate, ETA and failures on stderr (throttled: ``sweep.pacing``)."""
 
     def __init__(self, name: str, total: int, done: int, failed: int, quiet: bool, stream=None):
+        super().__init__(stream)
         self.name, self.total, self.done, self.quiet = name, total, done, quiet
-        self.stream = stream or sys.stderr
         self.start_done, self.failed = done, failed
-        self.start = self.last = self.first = self.latest = time.perf_counter()
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.first = self.latest = self.start
 
     def update(self, records) -> None:
         self.done += len(records)
         self.failed += sum(r.status != PointStatus.ok for r in records)
         now = self.latest = time.perf_counter()
-        if not self.quiet and (now - self.last >= (0.2 if self.tty else 2.0)
-                               or self.done == self.total):
-            self.last = now
-            rate = (self.done - self.start_done) / max(now - self.start, 1e-9)
-            eta = (self.total - self.done) / rate if rate > 0 else float("inf")
-            line = (f"{self.name}: {self.done}/{self.total} points, {rate:.3g} points/s, "
-                    f"ETA {_duration(eta)}, {self.failed} failed")
-            self.stream.write(("\r" + line if self.tty else line + "\n"))
-            self.stream.flush()
+        if not self.quiet and self.due(now, self.done == self.total):
+            rate, eta = self.rate_eta(now, self.done - self.start_done, self.total - self.done)
+            self.show(f"{self.name}: {self.done}/{self.total} points, {rate:.3g} points/s, "
+                      f"ETA {_duration(eta)}, {self.failed} failed")
 
     def begin(self) -> None:
         """Start the rate clock (when the first task is submitted, not at cluster start)."""
