@@ -26,6 +26,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
+import os
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -56,10 +57,16 @@ class Case:
     time_epoch: str = ""  # [output] time_epoch: the file's time in "s since <epoch>" if set
 
 
+@functools.lru_cache(maxsize=1)
+def presets_folder() -> Path:
+    """The folder of the shipped presets (found once: ``importlib.resources`` takes about
+    40 us a call, half the cost of a preset look-up when it was asked per point)."""
+    return Path(str(resources.files("cpd_sweep") / "presets"))
+
+
 def list_presets() -> list[str]:
     """Names of the shipped presets."""
-    folder = resources.files("cpd_sweep") / "presets"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return sorted(p.name[:-5] for p in presets_folder().iterdir() if p.name.endswith(".toml"))
 
 
 def check_preset(name, key: str = "case.preset") -> None:
@@ -72,13 +79,16 @@ def check_preset(name, key: str = "case.preset") -> None:
 def preset_values(name: str, key: str = "case.preset") -> dict:
     """The ``[params]`` table of a shipped preset (a copy: the caller may change it)."""
     if isinstance(name, str):
-        try:  # the file's mtime in the key: an edited preset is read again
-            mtime = Path(str(resources.files("cpd_sweep") / "presets" / f"{name}.toml")
-                         ).stat().st_mtime_ns
-        except OSError:  # absent (the error below), or not a plain file
-            mtime = 0
+        try:  # the file's mtime and size in the key: an edited preset is read again
+            info = os.stat(presets_folder() / f"{name}.toml")
+            version = (info.st_mtime_ns, info.st_size)
+        except (OSError, ValueError):  # absent, not a plain file, a NUL: the error below
+            version = (0, 0)
         try:
-            return copy.deepcopy(_preset_table(name, mtime))
+            table = _preset_table(name, version)
+            # a copy the caller may change: plain values need no deep copy (about 20x dearer)
+            return (dict(table) if all(isinstance(v, (int, float, str)) for v in table.values())
+                    else copy.deepcopy(table))
         except ValueError:  # not a shipped preset: the error below
             pass
     raise ValueError(f"{key} = {name!r}: unknown preset{suggest(str(name), list_presets())}; "
@@ -86,13 +96,13 @@ def preset_values(name: str, key: str = "case.preset") -> dict:
 
 
 @functools.lru_cache(maxsize=32)
-def _preset_table(name: str, mtime_ns: int) -> dict:
+def _preset_table(name: str, version: tuple) -> dict:
     """The parsed ``[params]`` of preset ``name`` (once per process and file version: a sweep
     merges it into every point, and reading and parsing it took 1-3 ms, 5-15 % of a 2 s
     point's run)."""
     if name not in list_presets():
         raise ValueError(name)
-    text = (resources.files("cpd_sweep") / "presets" / f"{name}.toml").read_text()
+    text = (presets_folder() / f"{name}.toml").read_text()
     return tomllib.loads(text).get("params", {})
 
 

@@ -140,3 +140,27 @@ def test_every_shipped_preset_loads_and_explains_its_values():
             explained = "#" in line.split("=", 1)[1]
             above = text.splitlines()[text.splitlines().index(line) - 1].lstrip()
             assert explained or above.startswith("#"), f"{name}: {key} has no rationale"
+
+
+def test_an_edited_preset_is_read_again_and_callers_get_copies(tmp_path, monkeypatch):
+    # the preset cache is keyed by the file's mtime and size: an edit is seen at the next call
+    import os
+
+    from cpd_sweep import config
+    (tmp_path / "mine.toml").write_text("[params]\nbit_mass = 100.0\n")
+    monkeypatch.setattr(config, "presets_folder", lambda: tmp_path)
+    first = config.preset_values("mine")
+    assert first == {"bit_mass": 100.0}
+    first["bit_mass"] = 1.0  # a caller changing its copy does not change the cache
+    assert config.preset_values("mine") == {"bit_mass": 100.0}
+    stamp = os.stat(tmp_path / "mine.toml").st_mtime_ns
+    (tmp_path / "mine.toml").write_text("[params]\nbit_mass = 250.25\n")
+    os.utime(tmp_path / "mine.toml", ns=(stamp, stamp))  # same mtime: the size tells
+    assert config.preset_values("mine") == {"bit_mass": 250.25}
+    (tmp_path / "mine.toml").write_text("[params]\nbit_mass = 350.25\n")
+    os.utime(tmp_path / "mine.toml", ns=(stamp + 10**9, stamp + 10**9))  # same size, new mtime
+    assert config.preset_values("mine") == {"bit_mass": 350.25}
+    (tmp_path / "nested.toml").write_text("[params]\nsections = [{length = 1.0}]\n")
+    nested = config.preset_values("nested")
+    nested["sections"][0]["length"] = 2.0  # a deep copy where values are not plain
+    assert config.preset_values("nested")["sections"][0]["length"] == 1.0
