@@ -71,13 +71,19 @@ def refuse_input_as_output(out: str | Path, source: str | Path | None) -> None:
 def results_format(path: str | Path, key: str = "-o") -> str:
     """``"netcdf"`` or ``"zarr"`` for a results path, by its suffix (none: NetCDF); any other
     suffix is a ValueError naming ``key`` and the allowed suffixes."""
+    kind = _by_suffix(path)
+    if kind is None:
+        raise ValueError(f"{key} = {str(path)!r}: unknown results format "
+                         f"{Path(path).suffix.lower()!r}; allowed suffixes: "
+                         f"{', '.join(RESULT_SUFFIXES)} (NetCDF, zarr store)")
+    return kind
+
+
+def _by_suffix(path: str | Path) -> str | None:
+    """The one rule of both :func:`results_format` and :func:`open_results`: the format of
+    ``path``'s suffix in :data:`RESULT_SUFFIXES` (no suffix: NetCDF; None if unknown)."""
     suffix = Path(path).suffix.lower()
-    if not suffix:
-        return "netcdf"
-    if suffix not in RESULT_SUFFIXES:
-        raise ValueError(f"{key} = {str(path)!r}: unknown results format {suffix!r}; allowed "
-                         f"suffixes: {', '.join(RESULT_SUFFIXES)} (NetCDF, zarr store)")
-    return RESULT_SUFFIXES[suffix]
+    return RESULT_SUFFIXES.get(suffix) if suffix else "netcdf"
 
 
 def open_results(path: str | Path, *, lazy: bool = False) -> xr.Dataset:
@@ -89,7 +95,8 @@ def open_results(path: str | Path, *, lazy: bool = False) -> xr.Dataset:
     done so far (``status = pending`` elsewhere)."""
     path = Path(path)
     opener = xr.open_dataset if lazy else xr.load_dataset
-    if path.suffix.lower() != ".zarr" and not path.is_dir():
+    # by the suffix as for writing; a file of another suffix is read as NetCDF, a folder as zarr
+    if _by_suffix(path) != "zarr" and not path.is_dir():
         return from_calendar(opener(path, decode_times=False))
     ds = opener(path, engine="zarr", decode_times=False)
     # zarr gives strings back as numpy's StringDType: as fixed-width str, as NetCDF does
