@@ -26,7 +26,7 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", type=Path, default=Path("results"),
                    help="folder for <name>_calibration.nc and the preset <name>.toml "
                         "(default: results/)")
-    add_compute(p, "distributed")
+    add_compute(p, None)  # the sweeps' default (threads): no cluster to start per round
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -35,7 +35,8 @@ def main(args) -> int:
     from cpd_sweep.study.calibration_file import load_calibration
     from cpd_sweep.sweep.sweepfile import check_scheduler
     try:
-        check_scheduler(args.scheduler, "--scheduler")
+        if args.scheduler is not None:
+            check_scheduler(args.scheduler, "--scheduler")
         cal = load_calibration(args.file)
         start = time.perf_counter()
         res = calibrate(cal, args.output, scheduler=args.scheduler, workers=args.workers,

@@ -95,11 +95,12 @@ class CalibrationResult:
 
 
 def calibrate(cal: Calibration, out_dir: str | Path = "results", *,
-              scheduler: str = "distributed", workers: int | None = None,
+              scheduler: str | None = None, workers: int | None = None,
               quiet: bool = True) -> CalibrationResult:
     """Run the rounds, write ``<name>_calibration.nc`` and the preset ``<name>.toml``.
-    ``scheduler`` and ``workers`` as for sweeps (default: a local cluster of 2 workers, one
-    per round); the points, and so the result, do not depend on them."""
+    ``scheduler`` and ``workers`` as for sweeps (default, as theirs: 2 threads of this
+    process, ``sweep.api.run_grid``; "distributed" starts a local cluster per round); the
+    points, and so the result, do not depend on them."""
     from cpd_sweep.sweep.api import run_grid
 
     out_dir = Path(out_dir)

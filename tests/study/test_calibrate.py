@@ -193,3 +193,22 @@ def test_command_line(tmp_path, capsys):
     path.write_text(calibration_text(1e4, 500.0).replace('"tob_mean"', '"nope"'))
     assert cli.main(["calibrate", str(path), "-o", str(tmp_path / "out")]) == 2
     assert "target[1].metric" in capsys.readouterr().err
+
+
+def test_the_rounds_run_on_the_sweeps_default_scheduler(tmp_path, monkeypatch, capsys):
+    # threads, as sweeps: not a LocalCluster started and stopped per round
+    from cpd_sweep.sweep import engine
+    seen, real = [], engine.execute
+
+    def spy(sweep, out, **options):
+        seen.append(sweep.compute.scheduler)
+        return real(sweep, out, **options)
+
+    monkeypatch.setattr(engine, "execute", spy)
+    truth = model_metrics({**FIXED, **TRUE})
+    path = tmp_path / "c.toml"
+    path.write_text(calibration_text(truth["wob_mean"], truth["tob_mean"], rounds=1,
+                                     rel_tolerance=0.5))
+    assert cli.main(["calibrate", str(path), "-o", str(tmp_path / "cli"), "-q"]) == 0
+    calibrate(parse_calibration(path.read_text()), tmp_path / "api")
+    assert seen == ["threads", "threads"]
