@@ -123,15 +123,19 @@ class Channel:
         process by chain (the points of a map mostly share their string)."""
         arrays = (self.inertia, self.stiffness, self.damping, self.node_drag(),
                   np.array([self.top_stiffness, self.top_damping]))
-        return remembered(_POLE_CACHE, _POLE_LOCK, _POLE_CACHE_SIZE, arrays, self._solve_poles)
+        return remembered(_POLE_CACHE, _POLE_LOCK, _POLE_CACHE_SIZE, arrays, _solve_poles)
 
-    def _solve_poles(self, *_arrays):
-        """:meth:`poles` solved (the eigenproblem of :meth:`first_order`); the arguments are
-        the memo's key only."""
-        n = self.n_nodes
-        lam, vec = np.linalg.eig(self.first_order())
-        left = np.linalg.solve(vec, np.eye(2 * n)[:, 2 * n - 1]) / self.inertia[-1]
-        return lam, vec[n - 1, :] * left
+
+def _solve_poles(inertia, stiffness, damping, drag, top):
+    """:meth:`Channel.poles` of the chain given by the memo's key, and by nothing else
+    (``top``: top stiffness and damping): the eigenproblem of its :meth:`Channel.first_order`,
+    ``(eigenvalues [1/s], residues of the bit receptance)``."""
+    chain = Channel("poles", inertia, stiffness, damping, float(top[0]), float(top[1]),
+                    gain=0.0, weight=0.0, drag=drag)
+    n = chain.n_nodes
+    lam, vec = np.linalg.eig(chain.first_order())
+    left = np.linalg.solve(vec, np.eye(2 * n)[:, 2 * n - 1]) / inertia[-1]
+    return lam, vec[n - 1, :] * left
 
 
 @dataclass(frozen=True)
