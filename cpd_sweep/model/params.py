@@ -9,14 +9,17 @@ Where a value is not in the paper, ``source`` says where it comes from (see
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass, field
 from typing import Any
 
+# the key-path checks (model.checks) and the string given as sections or lumped
+# (model.layout_input); the checks are imported from here too, so that one import of
+# params serves a caller (config, sweep, study)
+from cpd_sweep.model.checks import check_keys, check_table, check_value, suggest  # noqa: F401
+from cpd_sweep.model.layout_input import GEOMETRY_SHORTCUTS, check_lumped, check_sections
 from cpd_sweep.model.massless import check_given
-from cpd_sweep.model.options import (LUMPED_DRAG_KEYS, SECTION_DRAG_KEYS, SHORTCUT_DRAG_FIELDS,
-                                     option_fields)
+from cpd_sweep.model.options import option_fields
 
 RPM = 2.0 * math.pi / 60.0  # rad/s per rev/min
 
@@ -156,16 +159,6 @@ SCHEMA: tuple[Field, ...] = (
 ) + option_fields(F)  # the reference models' options (model/options.py)
 FIELDS: dict[str, Field] = {f.name: f for f in SCHEMA}
 
-# The lumped chain may be given directly instead of from geometry (1- or 2-DOF literature models).
-LUMPED_KEYS = ("node_mass", "node_inertia", "element_axial_stiffness",
-               "element_torsional_stiffness", "element_axial_damping",
-               "element_torsional_damping") + LUMPED_DRAG_KEYS
-SECTION_KEYS = ("length", "outer_diameter", "inner_diameter")  # required; the drag optional
-GEOMETRY_SHORTCUTS = ("pipe_length", "pipe_outer_diameter", "pipe_inner_diameter",
-                      "collar_length", "collar_outer_diameter", "collar_inner_diameter"
-                      ) + SHORTCUT_DRAG_FIELDS
-
-
 def _params_fields():
     out = [(f.name, type(f.default), field(default=f.default, metadata={"field": f}))
            for f in SCHEMA]
@@ -178,111 +171,6 @@ Params = dataclasses.make_dataclass(
     "Params", _params_fields(), frozen=True,
     namespace={"__doc__": "A full parameter set of one run (SI units); see params.SCHEMA.",
                "replace": lambda self, **kw: dataclasses.replace(self, **kw)})
-
-
-def suggest(name: str, candidates) -> str:
-    close = difflib.get_close_matches(name, list(candidates), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def check_table(table, prefix: str, example: str = "key = value") -> None:
-    """Raise ValueError naming ``prefix`` (``"params."`` -> ``params``) unless ``table`` is a
-    table (a dict), e.g. for a TOML ``params = 5`` where ``[params]`` was meant."""
-    if not isinstance(table, dict):
-        name = prefix.rstrip(".") or "file"
-        section = f" (a [{name}] section)" if name.isidentifier() else ""
-        raise ValueError(f"{name} = {table!r}: must be a table of {example}{section}")
-
-
-def check_keys(table, allowed, prefix: str) -> None:
-    """Raise ValueError naming ``prefix + key`` for a key of ``table`` not in ``allowed`` (with
-    the closest allowed name), or when ``table`` is not a table at all."""
-    check_table(table, prefix)
-    for key in table:
-        if key not in allowed:
-            raise ValueError(f"{prefix}{key}: unknown key{suggest(key, allowed)}; "
-                             f"allowed: {', '.join(allowed)}")
-
-
-def check_value(key_path: str, f: Field, value):
-    """Return ``value`` converted to the field's type, or raise ValueError naming the key."""
-    if f.choices is not None:
-        if value not in f.choices:
-            raise ValueError(f"{key_path} = {value!r}: must be {f.range_text()}")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{key_path} = {value!r}: must be a number, {f.range_text()}")
-    if f.integer:
-        if float(value) != int(value):
-            raise ValueError(f"{key_path} = {value!r}: must be a whole number, {f.range_text()}")
-        value = int(value)
-    else:
-        value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{key_path} = {value!r}: must be finite, {f.range_text()}")
-    bad_low = f.low is not None and (value <= f.low if f.low_open else value < f.low)
-    bad_high = f.high is not None and (value >= f.high if f.high_open else value > f.high)
-    if bad_low or bad_high:
-        hint = ""
-        if f.units == "m" and value > 1 and f.high is not None and f.high <= 1.0:
-            hint = " (lengths are in metres: was it given in mm or inches?)"
-        raise ValueError(f"{key_path} = {value!r}: out of range, allowed {f.range_text()}{hint}")
-    return value
-
-
-def _check_sections(sections, prefix):
-    out = []
-    if not isinstance(sections, (list, tuple)) or not sections:
-        raise ValueError(f"{prefix}sections: must be a list of at least one section "
-                         "{length, outer_diameter, inner_diameter}, top to bottom")
-    for i, s in enumerate(sections):
-        where = f"{prefix}sections[{i}]"
-        check_keys(s, SECTION_KEYS + SECTION_DRAG_KEYS, f"{where}.")
-        for key in SECTION_KEYS:
-            if key not in s:
-                raise ValueError(f"{where}.{key}: missing")
-        length = check_value(f"{where}.length", FIELDS["pipe_length"], s["length"])
-        od = check_value(f"{where}.outer_diameter", FIELDS["pipe_outer_diameter"],
-                         s["outer_diameter"])
-        idia = check_value(f"{where}.inner_diameter", FIELDS["pipe_inner_diameter"],
-                           s["inner_diameter"])
-        if idia >= od:
-            raise ValueError(f"{where}.inner_diameter = {idia!r}: must be smaller than "
-                             f"outer_diameter = {od!r} m")
-        out.append({"length": length, "outer_diameter": od, "inner_diameter": idia})
-        for key in SECTION_DRAG_KEYS:
-            if key in s:
-                out[-1][key] = check_value(f"{where}.{key}", FIELDS[f"pipe_{key}"], s[key])
-    return tuple(out)
-
-
-def _check_lumped(lumped, prefix):
-    where = f"{prefix}lumped"
-    check_keys(lumped, LUMPED_KEYS, f"{where}.")
-    for key in LUMPED_KEYS[:4]:
-        if key not in lumped:
-            raise ValueError(f"{where}.{key}: missing (give all of {', '.join(LUMPED_KEYS[:4])})")
-    out = {}
-    if not isinstance(lumped["node_mass"], (list, tuple)) or not lumped["node_mass"]:
-        raise ValueError(f"{where}.node_mass: must be a list of at least one number (one per "
-                         "node, the bit last)")
-    n_nodes = len(lumped["node_mass"])
-    for key, val in lumped.items():
-        if not isinstance(val, (list, tuple)) or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in val):
-            raise ValueError(f"{where}.{key}: must be a list of numbers")
-        vals = tuple(float(v) for v in val)
-        want = n_nodes if key.startswith("node_") else n_nodes - 1
-        if len(vals) != want:
-            raise ValueError(f"{where}.{key}: has {len(vals)} values, needs {want} "
-                             f"({'one per node' if key.startswith('node_') else 'one per element'}"
-                             f", {n_nodes} nodes including the bit)")
-        positive = key in ("node_mass", "node_inertia") or "stiffness" in key
-        if any((v <= 0) if positive else (v < 0) for v in vals) or not all(map(math.isfinite, vals)):
-            raise ValueError(f"{where}.{key}: every value must be finite and "
-                             f"{'> 0' if positive else '>= 0'}")
-        out[key] = vals
-    return out
 
 
 def make_params(values: dict | None = None, *, prefix: str = "params.") -> Params:
@@ -307,9 +195,9 @@ def make_params(values: dict | None = None, *, prefix: str = "params.") -> Param
             given = [k for k in GEOMETRY_SHORTCUTS if k in values]
             if given:
                 raise ValueError(f"{prefix}sections: cannot be combined with {', '.join(given)}")
-            kwargs["sections"] = _check_sections(val, prefix)
+            kwargs["sections"] = check_sections(val, prefix, FIELDS)
         elif key == "lumped":
-            kwargs["lumped"] = _check_lumped(val, prefix)
+            kwargs["lumped"] = check_lumped(val, prefix)
         elif key in FIELDS:
             kwargs[key] = check_value(prefix + key, FIELDS[key], val)
         else:
