@@ -36,7 +36,6 @@ from cpd_sweep.sweep.schedule import (
     scheduler_client,
     starting_line,
 )
-from cpd_sweep.sweep.summaries import add_summaries
 from cpd_sweep.sweep.sweepfile import Compute, Sweep, is_chunk_size, load_sweep
 from cpd_sweep.sweep.tasks import root_chunk, run_chunk, single_threaded_blas, warm_up
 
@@ -221,7 +220,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         journal.event(f"finished: {journal.computed} points computed in "
                       f"{t_done - t_fan:.1f} s, {len(failures)} of {sweep.grid.size} not ok")
         history, attrs = provenance(journal.header, journal.history())
-        ds = add_summaries(store.build_dataset(sweep, journal.points, history, git), sweep)
+        # the user summaries: a live zarr store has those of the points it wrote already
+        ds = writer.summarised(store.build_dataset(sweep, journal.points, history, git))
         ds.attrs.update(attrs)
         ds.attrs.update(audit(sweep, journal.points, quiet))  # [output] audit_points
         writer.finish(ds)

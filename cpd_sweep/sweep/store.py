@@ -237,8 +237,12 @@ class FileWriter:
     """The results writer of a NetCDF file: nothing while the sweep runs (the journal holds
     the points), the whole file atomically at the end (see :func:`results_writer`)."""
 
-    def __init__(self, out: Path):
-        self.out = out
+    def __init__(self, out: Path, summarise=None):
+        self.out, self.summarise = out, summarise
+
+    def summarised(self, ds: xr.Dataset) -> xr.Dataset:
+        """The final Dataset with the user summaries (``summaries.add_summaries``)."""
+        return self.summarise(ds) if self.summarise is not None else ds
 
     def begin(self, points: dict, history: str) -> None:
         """Called once the journal exists, with the points it holds."""
@@ -256,17 +260,17 @@ class FileWriter:
 def results_writer(out: str | Path, sweep, git=None):
     """The writer the engine feeds for the output ``out``: :class:`FileWriter` for NetCDF,
     ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store; ``git``: the
-    run's :class:`cpd_sweep.model.dataset.GitQuery`, answered once for every live write."""
+    run's :class:`cpd_sweep.model.dataset.GitQuery`, answered once for every live write.
+    Its ``summarised(ds)`` adds the sweep's user summaries to the final Dataset."""
+    from cpd_sweep.sweep.summaries import add_summaries
     out = Path(out)
+    summarise = partial(add_summaries, sweep=sweep) if sweep.summaries else None
     if results_format(out) == "zarr":
-        from cpd_sweep.sweep.summaries import add_summaries
         from cpd_sweep.sweep.zarrstore import LiveStore
         return LiveStore(out, partial(build_dataset, sweep, git=git), sweep.grid.dims,
-                         sweep.grid.shape,
-                         reference=sweep.output.reference,
-                         summarise=partial(add_summaries, sweep=sweep) if sweep.summaries
-                         else None)
-    return FileWriter(out)
+                         sweep.grid.shape, reference=sweep.output.reference,
+                         summarise=summarise)
+    return FileWriter(out, summarise)
 
 
 def read_partial(out: str | Path, sweep) -> xr.Dataset:

@@ -60,19 +60,24 @@ def check_summaries(summaries, output: dict) -> tuple:
     return tuple(out)
 
 
-def add_summaries(ds, sweep):
-    """``ds`` with one variable per user summary of ``sweep`` (over the axes)."""
+def add_summaries(ds, sweep, done=None, known=None):
+    """``ds`` with one variable per user summary of ``sweep`` (over the axes). ``done`` (bool
+    per flat grid point) and ``known`` (summary name -> values per flat grid point): points
+    whose summaries were computed already (by a live zarr store), taken from ``known``
+    instead of computed again."""
     if not sweep.summaries:
         return ds
     dims, n = sweep.grid.dims, sweep.grid.size
+    ok = ds["status"].transpose(*dims).values.ravel() == 0
+    todo = ok if done is None else ok & ~done
     # variables are (*axes, time) in C order: row k is flat grid point k
     rows = {name: ds[name].transpose(*dims, "time").values.reshape(n, -1)
-            for name in sweep.output.traces}
-    ok = ds["status"].transpose(*dims).values.ravel() == 0
+            for name in sweep.output.traces} if todo.any() else {}
     time = ds["time"].values
     for s in sweep.summaries:
-        values = np.full(n, np.nan)
-        for k in np.flatnonzero(ok):
+        values = np.full(n, np.nan) if done is None else np.where(done & ok, known[s.name],
+                                                                  np.nan)
+        for k in np.flatnonzero(todo):
             traces = {name: row[k] for name, row in rows.items()}
             traces["time"] = time
             try:

@@ -88,15 +88,11 @@ def over_grid(ds: xr.Dataset, dims: tuple) -> list:
 
 
 def write_region(arrays: Arrays, ds: xr.Dataset, region: dict) -> None:
-    """Write the data variables of ``ds`` (a Dataset of the whole grid) over ``region``
-    (grid dimension -> slice) of the store, the status last; variables not over the grid
-    (the sweep's fixed parameters) are written whole when ``region`` is empty (the end)."""
+    """Write the grid's data variables of ``ds`` (a Dataset of the whole grid) over
+    ``region`` (grid dimension -> slice; empty: all of it) of the store, the status last."""
     dims = ds["status"].dims
     index = tuple(region.get(d, slice(None)) for d in dims)
-    grid = over_grid(ds, dims)
-    put(arrays, ds, [n for n in grid if n != "status"], index)
-    if not region:
-        put(arrays, ds, [n for n in ds.data_vars if n not in grid], ...)
+    put(arrays, ds, [n for n in over_grid(ds, dims) if n != "status"], index)
     put(arrays, ds, ["status"], index)
 
 
@@ -158,11 +154,18 @@ class LiveStore:
         self._stop = False
         self._thread = None
         self._allocated = {}
+        # the user summaries (their names) and the points whose values are in ``full``
+        self._user, self._summed = [], np.zeros(int(np.prod(shape)), bool)
 
     def begin(self, points: dict, history: str) -> None:
         """Allocate the store from the points already on disk (the journal's) and start the
         writer thread."""
-        self.full = self._summarised(self.build(dict(points), history))
+        built = self.build(dict(points), history)
+        before = set(built.data_vars)  # add_summaries adds to the Dataset it is given
+        self.full, fine = self._summarised(built)
+        if fine:
+            self._user = [n for n in self.full.data_vars if n not in before]
+            self._summed[list(points)] = True
         self._keep_rop(points.values())
         write_zarr(self.full, self.out)
         self._allocated = _shapes(self.full)
@@ -197,15 +200,27 @@ class LiveStore:
             t1 = time.perf_counter()
             self.writes.append((len(batch), t1 - t0, t1))
 
-    def _summarised(self, ds: xr.Dataset) -> xr.Dataset:
-        """``ds`` with the user summaries of its ok points; those after one that raises are
-        missing from it (not written live: left to the final write, which raises)."""
+    def _summarised(self, ds: xr.Dataset) -> tuple[xr.Dataset, bool]:
+        """``(ds with the user summaries of its ok points, whether they are all in it)``; if
+        one raises, none is in it (not written live: left to the final write, which raises)."""
         if self.summarise is not None:
             try:
-                return self.summarise(ds)
+                return self.summarise(ds), True
             except ValueError:  # add_summaries names the summary and the point
-                pass
-        return ds
+                return ds, False
+        return ds, True
+
+    def summarised(self, ds: xr.Dataset) -> xr.Dataset:
+        """The final Dataset ``ds`` with its user summaries: those of the points written live
+        taken from them, the others computed now (so each point's once per run). Stops the
+        writer thread: the final write brings the points still queued."""
+        self._join()
+        if self.summarise is None:
+            return ds
+        if not self._user:  # none written live (one raised at the start): all computed now
+            return self.summarise(ds)
+        return self.summarise(ds, done=self._summed, known={
+            n: self.full[n].values.reshape(-1) for n in self._user})
 
     def _keep_rop(self, records) -> None:
         for r in records:
@@ -228,7 +243,7 @@ class LiveStore:
         return bool(changed.any())
 
     def _write(self, batch) -> None:
-        part = self._summarised(self.build({r.index: r for r in batch}, ""))
+        part, fine = self._summarised(self.build({r.index: r for r in batch}, ""))
         self._keep_rop(batch)
         flat = np.array([r.index for r in batch])
         size = int(np.prod(self.shape))
@@ -238,6 +253,8 @@ class LiveStore:
         for n in keep:  # the batch's points into the full grid (a view: C-contiguous)
             mine = self.full[n].values.reshape(size, -1)
             mine[flat] = part[n].values.reshape(size, -1)[flat]
+        if fine and self._user:  # their user summaries are in ``full`` now: final reuses them
+            self._summed[flat] = True
         idx = np.unravel_index(flat, self.shape)
         region = {d: slice(int(i.min()), int(i.max()) + 1) for d, i in zip(self.dims, idx)}
         elsewhere = self._gain(tuple(region[d] for d in self.dims))
@@ -263,6 +280,8 @@ class LiveStore:
         try:
             if _shapes(ds) != self._allocated:
                 return write_zarr(ds, self.out)
+            grid = over_grid(ds, self.dims)  # the fixed parameters (0-d) first, as allocated
+            put(self._arrays, ds, [n for n in ds.data_vars if n not in grid], ...)
             write_region(self._arrays, ds, {})
             set_attrs(self.out, ds.attrs)
         finally:

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import xarray as xr
 from test_grid_api import TINY_ARGS
 
@@ -123,3 +124,41 @@ def test_a_point_before_its_reference_gets_its_gain_when_the_reference_arrives(t
     finally:
         writer.close()
     assert seen == [0, 2, 2, 4]  # a cpd point's gain comes with its reference point
+
+
+def test_each_points_user_summary_is_computed_once_on_a_zarr_run(tmp_path):
+    # the final write takes the live store's values (before: every point computed twice),
+    # the same numbers as a NetCDF run, where the summaries are computed at the end only
+    calls = []
+
+    def counted(traces):
+        calls.append(1)
+        return peak_wob(traces)
+
+    counting = [UserSummary("wob_peak", counted, "N", "peak weight on bit")]
+    zarr_ds = run_grid(**TINY_ARGS, out=tmp_path / "a.zarr", summaries=counting, chunk_size=1,
+                       quiet=True)
+    n_ok = int((zarr_ds.status == 0).sum())
+    assert n_ok > 0 and len(calls) == n_ok
+    nc_ds = run_grid(**TINY_ARGS, out=tmp_path / "a.nc", summaries=SUMMARIES, quiet=True)
+    np.testing.assert_array_equal(zarr_ds.wob_peak.values, nc_ds.wob_peak.values)
+    stored = xr.open_zarr(tmp_path / "a.zarr")
+    np.testing.assert_array_equal(stored.wob_peak.values, nc_ds.wob_peak.values)
+
+
+def test_a_user_summary_failing_at_one_point_fails_the_zarr_runs_final_write(tmp_path):
+    # live, the batch of that point is left without the summary; the final write computes it
+    # again and raises, naming the summary, as a NetCDF run does
+    peaks = run_grid(**TINY_ARGS, summaries=SUMMARIES, quiet=True).wob_peak.values
+    worst = np.nanmax(peaks)
+
+    def broken(traces):
+        peak = peak_wob(traces)
+        if peak == worst:
+            raise RuntimeError("this point")
+        return peak
+
+    with pytest.raises(ValueError, match=r"summaries: bad failed at grid point .*this point"):
+        run_grid(**TINY_ARGS, out=tmp_path / "b.zarr", chunk_size=1, quiet=True,
+                 summaries=[UserSummary("bad", broken, "N")])
+    assert journal_path(tmp_path / "b.zarr").exists()
