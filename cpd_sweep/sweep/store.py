@@ -113,6 +113,18 @@ def rop_gain(rop: np.ndarray, ds: xr.Dataset, dims: tuple, reference: dict) -> t
                                    f"{ref} (same other coordinates), minus 1"}
 
 
+def dt_error_attrs(solver) -> dict:
+    """The attributes of ``dt_error_estimate`` (a ``dt = "auto"`` sweep's per-point error
+    estimate, ``PointRecord.dt_error``)."""
+    return {"units": "1", "long_name": "estimated largest relative error of the judged "
+            "summaries at the point's dt (dt = auto pilot, Richardson)",
+            "tolerance": float(solver.tolerance),
+            "accuracy_summaries": " ".join(solver.accuracy_summaries),
+            "pilot_time": float(solver.pilot_time),
+            "comment": "NaN where the point failed before its step was chosen; over "
+                       "solver.tolerance where the tolerance was not met (see message)"}
+
+
 def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     """The results file's Dataset from finished points (grid index -> PointRecord).
 
@@ -129,7 +141,7 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     status = np.full(n, PointStatus.pending, np.int8)
     message = np.full(n, "pending", dtype=object)
     summary = np.full((len(SUMMARY_NAMES), n), np.nan)
-    dt, n_steps = np.full(n, np.nan), np.zeros(n, np.int64)
+    dt, dt_error, n_steps = np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, np.int64)
     n_nodes, clamped = np.zeros(n, np.int32), np.zeros(n, np.int64)
     n_time = header_for(sweep)["n_time"]
     traces = np.full((len(out.traces), n, n_time), np.nan, np.float32)
@@ -137,6 +149,7 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
         status[i], message[i], summary[:, i] = r.status, r.message, r.summary
         dt[i], n_steps[i], n_nodes[i], clamped[i] = r.dt, r.n_steps, r.n_nodes, \
             r.history_out_of_range
+        dt_error[i] = r.dt_error
         if n_time and r.traces is not None:
             traces[:, i, :] = r.traces
     # the solver's sample times, as the kernel computes them (step * dt), not a record's: a
@@ -173,6 +186,8 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
     data["status"] = grid_var(status, STATUS_ATTRS)
     data["message"] = grid_var(message, {"long_name": "why a point failed, or a warning"})
     data["dt"] = grid_var(dt, {"units": "s", "long_name": "RK4 time step of the point"})
+    if solver.dt == "auto":  # only then: fixed and "stable" steps keep their files as they were
+        data["dt_error_estimate"] = grid_var(dt_error, dt_error_attrs(solver))
     data["n_steps"] = grid_var(n_steps, {"units": "1", "long_name": "RK4 steps"})
     data["n_nodes"] = grid_var(n_nodes, {"units": "1", "long_name": "lumped nodes incl. bit"})
     data["history_out_of_range"] = grid_var(clamped, {
@@ -222,8 +237,12 @@ class FileWriter:
     """The results writer of a NetCDF file: nothing while the sweep runs (the journal holds
     the points), the whole file atomically at the end (see :func:`results_writer`)."""
 
-    def __init__(self, out: Path):
-        self.out = out
+    def __init__(self, out: Path, summarise=None):
+        self.out, self.summarise = out, summarise
+
+    def summarised(self, ds: xr.Dataset) -> xr.Dataset:
+        """The final Dataset with the user summaries (``summaries.add_summaries``)."""
+        return self.summarise(ds) if self.summarise is not None else ds
 
     def begin(self, points: dict, history: str) -> None:
         """Called once the journal exists, with the points it holds."""
@@ -241,17 +260,17 @@ class FileWriter:
 def results_writer(out: str | Path, sweep, git=None):
     """The writer the engine feeds for the output ``out``: :class:`FileWriter` for NetCDF,
     ``zarrstore.LiveStore`` (written as points finish) for a ``.zarr`` store; ``git``: the
-    run's :class:`cpd_sweep.model.dataset.GitQuery`, answered once for every live write."""
+    run's :class:`cpd_sweep.model.dataset.GitQuery`, answered once for every live write.
+    Its ``summarised(ds)`` adds the sweep's user summaries to the final Dataset."""
+    from cpd_sweep.sweep.summaries import add_summaries
     out = Path(out)
+    summarise = partial(add_summaries, sweep=sweep) if sweep.summaries else None
     if results_format(out) == "zarr":
-        from cpd_sweep.sweep.summaries import add_summaries
         from cpd_sweep.sweep.zarrstore import LiveStore
         return LiveStore(out, partial(build_dataset, sweep, git=git), sweep.grid.dims,
-                         sweep.grid.shape,
-                         reference=sweep.output.reference,
-                         summarise=partial(add_summaries, sweep=sweep) if sweep.summaries
-                         else None)
-    return FileWriter(out)
+                         sweep.grid.shape, reference=sweep.output.reference,
+                         summarise=summarise)
+    return FileWriter(out, summarise)
 
 
 def read_partial(out: str | Path, sweep) -> xr.Dataset:
