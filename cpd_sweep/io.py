@@ -157,7 +157,18 @@ def to_netcdf4(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
     as it defines it, so libnetcdf leaves and re-enters define mode (rewriting the file's
     metadata) once per variable: about half of the write of a sweep's ~100 variables (most
     of them 0-d fixed parameters; benchmarks/README.md, "Short sweeps"). Falls back to the
-    plain call for dask-backed data or an xarray without these internals."""
+    plain call for dask-backed data or an xarray without these internals. A Dataset of
+    plain numbers and strings (every results file) goes through :mod:`cpd_sweep.ncwrite`
+    instead: the same file, written directly with netCDF4-python (1.9x less CPU for a sweep's
+    ~100 variables; benchmarks/README.md, "Short sweeps, round 2")."""
+    from cpd_sweep import ncwrite
+    if ncwrite.writable(ds, encoding):
+        return ncwrite.write(ds, path, encoding)
+    return xarray_define_first(ds, path, encoding)
+
+
+def xarray_define_first(ds: xr.Dataset, path: str | Path, encoding: dict) -> None:
+    """:func:`to_netcdf4` through xarray's data store (every variable defined first)."""
     def plain():
         ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
 

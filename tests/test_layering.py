@@ -17,7 +17,7 @@ LAYERS = (
     ("kernels", ("cpd_sweep.kernels",)),
     ("model", ("cpd_sweep.model",)),
     ("config and io", ("cpd_sweep.config", "cpd_sweep.io", "cpd_sweep.lock",
-                       "cpd_sweep.calendar_time")),
+                       "cpd_sweep.calendar_time", "cpd_sweep.ncwrite")),
     ("sweep", ("cpd_sweep.sweep",)),
     ("study", ("cpd_sweep.study",)),
     ("interface", ("cpd_sweep.run", "cpd_sweep.cli", "cpd_sweep.__main__", "cpd_sweep")),

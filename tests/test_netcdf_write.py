@@ -1,11 +1,15 @@
 """``io.to_netcdf4`` (every variable defined before any data is written) makes the file
 xarray's own ``to_netcdf`` makes: the same variables in the same order, values, attributes
 and on-disk encodings (dtype, compression, fill values), for each kind of variable a results
-file holds."""
+file holds; the direct netCDF4-python writer (``cpd_sweep.ncwrite``, which ``to_netcdf4``
+uses for such Datasets) makes it header for header (libnetcdf's own view: attribute order and
+values, dimensions, dtypes, chunking, filters, endianness) and value for value."""
+import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
 
+from cpd_sweep import ncwrite
 from cpd_sweep.io import encoding_for, to_netcdf4
 
 
@@ -52,3 +56,93 @@ def test_dask_backed_data_written_too(tmp_path):
     to_netcdf4(ds, tmp_path / "lazy.nc", encoding_for(ds))
     with xr.open_dataset(tmp_path / "lazy.nc") as back:
         assert back.identical(sample())
+
+
+def header(path) -> list:
+    """What libnetcdf says of a file: its format, global attributes (in order, with values),
+    dimensions, and every variable's dtype, dimensions, chunking, filters, endianness,
+    attributes (in order, with values) and raw values."""
+    with netCDF4.Dataset(path) as nc:
+        nc.set_auto_maskandscale(False)
+        out = [nc.data_model, [(k, repr(nc.getncattr(k))) for k in nc.ncattrs()],
+               [(d.name, len(d), d.isunlimited()) for d in nc.dimensions.values()]]
+        for v in nc.variables.values():
+            values = v[...]
+            out.append((v.name, str(v.dtype), v.dimensions, v.chunking(), v.filters(),
+                        v.endian(), [(k, repr(v.getncattr(k))) for k in v.ncattrs()],
+                        repr(np.asarray(values).tolist())))
+    return out
+
+
+def same_files(ds, enc, tmp_path):
+    """The file of xarray's ``to_netcdf`` and that of ``ncwrite.write`` for ``ds``."""
+    assert ncwrite.writable(ds, enc)  # (else to_netcdf4 takes xarray's path: nothing tested)
+    ds.to_netcdf(tmp_path / "xarray.nc", engine="netcdf4", format="NETCDF4", encoding=enc)
+    ncwrite.write(ds, tmp_path / "direct.nc", enc)
+    assert header(tmp_path / "xarray.nc") == header(tmp_path / "direct.nc")
+    with xr.open_dataset(tmp_path / "xarray.nc") as a, \
+            xr.open_dataset(tmp_path / "direct.nc") as b:
+        assert list(a.variables) == list(b.variables) and a.identical(b)
+        for name in a.variables:
+            assert ({k: repr(v) for k, v in a[name].encoding.items() if k != "source"}
+                    == {k: repr(v) for k, v in b[name].encoding.items() if k != "source"}), name
+
+
+@pytest.mark.parametrize("float32", [False, True])
+def test_direct_writer_same_header_as_xarray(tmp_path, float32):
+    ds = sample().assign_coords(t0=((), 0.5, {"units": "s"}),  # a 0-d coordinate (all vars)
+                                b_code=("b", np.int32([1, 2, 3])))  # one of some vars only
+    same_files(ds, encoding_for(ds, float32), tmp_path)
+
+
+SWEEP = """
+[sweep]
+name = "nc"
+preset = "hard"
+[params]
+element_length = 200.0
+[axes]
+axial_impact_amplitude = [5e3, 0.0]
+[axes.mode]
+labels = ["none", "cpd"]
+torsional_impact_amplitude = [0.0, 1000.0]
+[solver]
+dt = 2e-4
+t_end = 0.1
+t_transient = 0.05
+[output]
+traces = ["bit_rotary_speed"]
+stride = 25
+reference = {mode = "none"}
+save_state = true
+time_epoch = "2026-01-01T00:00:00"
+[compute]
+scheduler = "synchronous"
+"""
+
+
+def test_a_sweeps_results_file_is_the_file_xarray_writes(tmp_path):
+    """A real results Dataset (summaries, grades, label axis, zipped coordinate, traces, saved
+    states, the window's 0-d coordinates, rop_gain, calendar time): the file the sweep wrote
+    through the direct writer is xarray's, header for header."""
+    from cpd_sweep.calendar_time import to_calendar
+    from cpd_sweep.sweep.engine import execute
+    f = tmp_path / "nc.toml"
+    f.write_text(SWEEP)
+    run = execute(f, tmp_path / "run.nc", quiet=True)
+    ds = to_calendar(run.dataset)
+    same_files(ds, encoding_for(ds, True), tmp_path)
+    ds.to_netcdf(tmp_path / "ref.nc", engine="netcdf4", format="NETCDF4",
+                 encoding=encoding_for(ds, True))
+    assert header(tmp_path / "run.nc") == header(tmp_path / "ref.nc")
+
+
+def test_what_the_direct_writer_cannot_write_goes_through_xarray(tmp_path):
+    ds = sample()
+    for odd in (ds.assign(flag=(("a",), np.array([True, False] * 2 + [True]))),  # bool
+                ds.assign(when=((), np.datetime64("2026-01-01"))),
+                ds.assign(gap=(("a",), np.array(["x", None, "y", "z", "w"], dtype=object)))):
+        assert not ncwrite.writable(odd, encoding_for(odd))
+        to_netcdf4(odd, tmp_path / "odd.nc", encoding_for(odd))
+        with xr.open_dataset(tmp_path / "odd.nc") as back:
+            assert set(back.variables) == set(odd.variables)
