@@ -113,20 +113,56 @@ _CACHE_SIZE = 256
 _CACHE_LOCK = threading.Lock()  # the threads scheduler runs points of one process at once
 
 
-def remembered(cache: dict, lock, size: int, args: tuple, compute):
-    """``compute(*args)`` remembered in ``cache`` under the bytes of the array arguments
-    (cleared when it holds ``size`` entries); solved outside ``lock``: two threads may both
-    solve it, same result."""
-    key = hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in args)).digest()
-    with lock:
-        value = cache.get(key)
-    if value is None:
-        value = compute(*args)
+# keys being solved right now, per memo: {(id(cache), key): Event set when the solve ends}
+_SOLVING: dict[tuple, threading.Event] = {}
+
+
+def _key(args: tuple) -> bytes:
+    return hashlib.sha1(b"".join(np.asarray(a, dtype=float).tobytes() for a in args)).digest()
+
+
+def remembered_all(cache: dict, lock, size: int, calls: list, compute) -> list:
+    """``[compute(*args) for args in calls]``, each remembered in ``cache`` under the bytes of
+    its array arguments (cleared when it holds ``size`` entries). Thread-safe without
+    duplicate solves: a key another thread is solving is not solved again but waited for,
+    after this thread has solved the other keys it needs (so two threads that need the same
+    two keys at once solve one each, in parallel: the threads scheduler's first points). A
+    solve that raises, or a value cleared before it was read, is solved by the waiter itself."""
+    keys = [_key(args) for args in calls]
+    values: list = [None] * len(calls)
+    waits = []
+    for i, (key, args) in enumerate(zip(keys, calls)):
         with lock:
-            if len(cache) >= size:
-                cache.clear()
-            cache[key] = value
-    return value
+            values[i] = cache.get(key)
+            busy = _SOLVING.get((id(cache), key)) if values[i] is None else None
+            mine = values[i] is None and busy is None
+            if mine:
+                event = _SOLVING[(id(cache), key)] = threading.Event()
+        if mine:
+            try:
+                values[i] = compute(*args)
+                with lock:
+                    if len(cache) >= size:
+                        cache.clear()
+                    cache[key] = values[i]
+            finally:
+                with lock:
+                    _SOLVING.pop((id(cache), key), None)
+                event.set()
+        elif busy is not None:
+            waits.append((i, busy))
+    for i, busy in waits:
+        busy.wait()
+        with lock:
+            values[i] = cache.get(keys[i])
+        if values[i] is None:  # the other solve failed, or the memo was cleared since
+            values[i] = remembered_all(cache, lock, size, [calls[i]], compute)[0]
+    return values
+
+
+def remembered(cache: dict, lock, size: int, args: tuple, compute):
+    """``compute(*args)`` remembered in ``cache`` (see :func:`remembered_all`)."""
+    return remembered_all(cache, lock, size, [args], compute)[0]
 
 
 def _cached_channel_limit(*args) -> float:
@@ -148,16 +184,18 @@ def remember_limits(entries: dict[bytes, float]) -> None:
 
 
 def stability_limit(p, chain) -> float:
-    """RK4 step limit [s] of the run's linearised simulated channels (chain, bit, top)."""
-    limits = [float("inf")]
+    """RK4 step limit [s] of the run's linearised simulated channels (chain, bit, top); each
+    channel's limit remembered per process (:func:`remembered_all`: threads that need them at
+    once solve different channels in parallel, none twice)."""
+    calls = []
     if p.axial_motion == "simulated":
         k_cut = (p.intrinsic_specific_energy * p.bit_radius * p.cutter_inclination
                  * p.blade_count) if p.bit_rock_law == "detournay" else 0.0
-        limits.append(_cached_channel_limit(
-            chain.mass, chain.axial_stiffness, chain.axial_damping, p.top_axial_stiffness,
-            p.top_axial_damping, k_cut, chain.axial_drag))
+        calls.append((chain.mass, chain.axial_stiffness, chain.axial_damping,
+                      p.top_axial_stiffness, p.top_axial_damping, k_cut, chain.axial_drag))
     if p.torsional_motion == "simulated":
-        limits.append(_cached_channel_limit(
-            chain.inertia, chain.torsional_stiffness, chain.torsional_damping,
-            p.top_torsional_stiffness, p.top_torsional_damping, 0.0, chain.torsional_drag))
-    return min(limits)
+        calls.append((chain.inertia, chain.torsional_stiffness, chain.torsional_damping,
+                      p.top_torsional_stiffness, p.top_torsional_damping, 0.0,
+                      chain.torsional_drag))
+    return min([float("inf")] + remembered_all(_CACHE, _CACHE_LOCK, _CACHE_SIZE, calls,
+                                               _channel_limit))

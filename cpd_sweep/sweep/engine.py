@@ -200,7 +200,7 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                 task, args = root_chunk, (sweep.preset,)
             elif chunks:
                 args = (sweep.preset, sweep.solver, sweep.output.kernel_output, trace_rows,
-                        prime_limits(sweep, todo), sweep.start, sweep.output.save_state)
+                        prime_limits(sweep, todo, compute.scheduler), sweep.start, sweep.output.save_state)
             t_limits = time.perf_counter() - t_fan
             if chunks:
                 _fan_out(chunks, args, compute, on_result, progress.begin, client, task, after)

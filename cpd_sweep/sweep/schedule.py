@@ -37,15 +37,22 @@ ROOT_POINT_S = 0.2
 MAX_PRIMED_LIMITS = 16  # channel limits (two per string), see prime_limits
 
 
-def prime_limits(sweep: Sweep, todo: list) -> dict:
+# schedulers whose tasks run in the driver's process: they share its memo of the limits
+SHARED_MEMO_SCHEDULERS = ("synchronous", "threads")
+
+
+def prime_limits(sweep: Sweep, todo: list, scheduler: str = "distributed") -> dict:
     """RK4 stability limits of the grid's distinct strings (one point per
     ``grid.cost_groups`` group, so the time does not grow with the points that share a
-    string), solved once here in the driver, to hand to every task; each worker would otherwise
-    solve them again (about 15 ms per 81-node string: the main fixed cost of a task of short
-    runs). Skipped (empty) when the grid has more than MAX_PRIMED_LIMITS / 2 distinct strings:
-    those are better solved in parallel by the workers. ``todo`` (the points still to run) only
-    says whether there is anything to prime for."""
-    if not todo:
+    string), solved once here in the driver, to hand to every task; each worker process would
+    otherwise solve them again (about 15 ms per 81-node string: the main fixed cost of a task
+    of short runs). Skipped (empty) when the grid has more than MAX_PRIMED_LIMITS / 2 distinct
+    strings: those are better solved in parallel by the workers; and for a ``scheduler`` whose
+    tasks share this process's memo (SHARED_MEMO_SCHEDULERS): there the first points solve
+    them, in parallel (one channel each, none twice: ``stability.remembered_all``), instead of
+    the driver before any point starts. ``todo`` (the points still to run) only says whether
+    there is anything to prime for."""
+    if not todo or scheduler in SHARED_MEMO_SCHEDULERS:
         return {}
     from cpd_sweep.model.plan import plan_point
     before = len(known_limits())

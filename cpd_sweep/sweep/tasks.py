@@ -67,7 +67,8 @@ def run_chunk(points: list, preset: str | None, solver: Solver, output: Output,
     points : list of (flat grid index, parameter overrides), validated by the driver
     preset : str or None; solver, output : Solver, Output (trace stride in steps)
     trace_rows : rows of ``RunResult.traces`` to return as float32, besides the time row [s]
-    limits : stability limits the driver solved already (``stability.known_limits``)
+    limits : stability limits the driver solved already (``stability.known_limits``; empty
+        for the threads scheduler, whose tasks share the driver's memo)
     start_state : state.State of ``[initial] from_file``, for the points with initial_state
         "file"
     keep_state : keep each ok point's final state in its record (``output.save_state``)
