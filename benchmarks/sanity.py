@@ -28,6 +28,16 @@ def negative(value: float, what: str = "overhead") -> str | None:
     return None
 
 
+def too_noisy(p10: float, p90: float, target: float | None,
+              what: str = "overhead") -> str | None:
+    """A figure whose p10-p90 spread over the repeats is wider than its target: the repeats
+    cannot say whether the target is met (the machine's speed jumps between runs)."""
+    if target is not None and p10 is not None and p90 - p10 > target:
+        return (f"{what} p10..p90 = {100 * p10:.1f}..{100 * p90:.1f} %: the spread "
+                f"{100 * (p90 - p10):.1f} % is wider than the target {100 * target:g} %")
+    return None
+
+
 def too_few_repeats(repeats: int) -> str | None:
     """A 'median' of fewer than MIN_REPEATS measurements."""
     if repeats < MIN_REPEATS:

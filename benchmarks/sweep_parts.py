@@ -3,8 +3,9 @@
 * the journal: appending one point record (written and flushed to the OS, as the driver does
   for every point), and one ``fsync`` (the journal syncs its header, each history line, at
   most once per ``journal.SYNC_INTERVAL`` while points arrive, and at close);
-* the final NetCDF write of the fig11-sized grid's results, through xarray's ``to_netcdf``
-  and through ``io.to_netcdf4`` (every variable defined before any data), with and without
+* the final NetCDF write of the fig11-sized grid's results, through xarray's ``to_netcdf``, its
+  store with every variable defined first (``io.xarray_define_first``), and through
+  ``io.to_netcdf4`` (for a results file: the direct netCDF4-python writer), with and without
   the 0-d fixed-parameter variables: the difference over their count is the cost per
   variable.
 
@@ -33,6 +34,7 @@ def measure(sweep, repeats: int) -> dict:
     to_netcdf4 = getattr(io, "to_netcdf4", None) or (  # an older checkout: xarray's write
         lambda ds, path, enc: ds.to_netcdf(path, engine="netcdf4", format="NETCDF4",
                                            encoding=enc))
+    define_first = getattr(io, "xarray_define_first", to_netcdf4)  # (before ncwrite)
     from cpd_sweep.sweep import store
     from cpd_sweep.sweep.engine import execute
     from cpd_sweep.sweep.journal import Journal
@@ -55,7 +57,7 @@ def measure(sweep, repeats: int) -> dict:
         bare = ds.drop_vars(scalars)
         enc, enc_bare = encoding_for(ds, True), encoding_for(bare, True)
         times = {k: [] for k in ("journal_add", "fsync", "xarray", "xarray_bare", "to_netcdf4",
-                                 "to_netcdf4_bare")}
+                                 "to_netcdf4_bare", "define_first", "define_first_bare")}
         for r in range(repeats):
             j = Journal.create(tmp / f"j{r}.journal", store.header_for(sweep))
             j._synced = float("inf")  # no interval sync inside the timed appends
@@ -68,10 +70,13 @@ def measure(sweep, repeats: int) -> dict:
                     tmp / f"{key}{r}.nc", engine="netcdf4", format="NETCDF4", encoding=e)))
             for key, data, e in (("to_netcdf4", ds, enc), ("to_netcdf4_bare", bare, enc_bare)):
                 times[key].append(_timed(lambda: to_netcdf4(data, tmp / f"{key}{r}.nc", e)))
+            for key, data, e in (("define_first", ds, enc), ("define_first_bare", bare,
+                                                              enc_bare)):
+                times[key].append(_timed(lambda: define_first(data, tmp / f"{key}{r}.nc", e)))
     med = {k: {"wall": statistics.median(w for w, _ in v), "cpu": statistics.median(c for _, c in v)}
            for k, v in times.items()}
     n_vars, n_scalars = len(ds.variables), len(scalars)
-    for key in ("xarray", "to_netcdf4"):
+    for key in ("xarray", "to_netcdf4", "define_first"):
         med[f"{key}_per_variable"] = {
             m: (med[key][m] - med[f"{key}_bare"][m]) / n_scalars for m in ("wall", "cpu")}
     return {"n_variables": n_vars, "n_scalar_variables": n_scalars, "points": len(records),
@@ -90,6 +95,11 @@ def report(parts: dict) -> list:
             f"| journal: one point record appended and flushed | {ms('journal_add')} |",
             f"| journal: one fsync | {ms('fsync')} |",
             f"| final write, xarray to_netcdf | {ms('xarray')} |",
-            f"| final write, io.to_netcdf4 (define first) | {ms('to_netcdf4')} |",
+            f"| final write, xarray's store, every variable defined first | "
+            f"{ms('define_first')} |",
+            f"| final write, io.to_netcdf4 (direct netCDF4-python: ncwrite) | "
+            f"{ms('to_netcdf4')} |",
             f"| per 0-d variable, xarray to_netcdf | {ms('xarray_per_variable')} |",
-            f"| per 0-d variable, io.to_netcdf4 | {ms('to_netcdf4_per_variable')} |"]
+            f"| per 0-d variable, xarray's store, defined first | "
+            f"{ms('define_first_per_variable')} |",
+            f"| per 0-d variable, io.to_netcdf4 (direct) | {ms('to_netcdf4_per_variable')} |"]

@@ -224,7 +224,9 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         ds = add_summaries(store.build_dataset(sweep, journal.points, history, git), sweep)
         ds.attrs.update(attrs)
         ds.attrs.update(audit(sweep, journal.points, quiet))  # [output] audit_points
+        t_file = time.perf_counter()
         writer.finish(ds)
+        t_file = time.perf_counter() - t_file
     finally:
         writer.close()
         journal.close()
@@ -241,7 +243,9 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
         "cluster_start": progress.first - t_fan if chunks else 0.0,
         "compute": progress.latest - progress.first if chunks else 0.0,
         "cluster_stop": t_done - progress.latest if chunks else 0.0,
-        "write": t_end - t_done, "total": t_end - t0, "kernel_in_workers": kernel,
+        "write": t_end - t_done, "write_file": t_file, "total": t_end - t0,
+        "kernel_in_workers": kernel,  # (and each point's: per_point, by grid index)
+        "per_point": {r.index: r.elapsed for r in journal.points.values() if r.index in todo},
         "chunk_size": n_chunk,
         # zarr: (points, seconds) of each write while running (benchmarks/bench_store.py)
         "live_writes": list(getattr(writer, "writes", ())),

@@ -19,6 +19,8 @@ def test_the_figures_earlier_runs_printed_are_flagged():
     assert sanity.unresolved_time(0.0)
     assert sanity.beats_bound(1.72, 2.11)  # "122 % of the L1 bound"
     assert sanity.drifted(3e2, 6.8e5)  # the JiTCDDE ratio, against the previous run's
+    # an end-to-end overhead of separate runs on a host whose speed jumps by +-35 %
+    assert "wider than the target 5 %" in sanity.too_noisy(-0.12, 0.31, 0.05)
 
 
 def test_plausible_figures_pass():
@@ -31,6 +33,8 @@ def test_plausible_figures_pass():
     assert sanity.unresolved_time(0.0009) is None
     assert sanity.beats_bound(2.5, 0.7) is None
     assert sanity.drifted(555.0, 587.0) is None and sanity.drifted(5.0, None) is None
+    assert sanity.too_noisy(0.020, 0.045, 0.05) is None  # a spread within the target
+    assert sanity.too_noisy(-0.3, 0.3, None) is None  # no target: nothing to judge
     assert sanity.first(None, None) is None and sanity.first(None, "b", "c") == "b"
 
 
