@@ -56,7 +56,9 @@ def package_versions() -> str:
     return " ".join(out)
 
 
+@functools.lru_cache(maxsize=1)
 def _version() -> str:
+    """The installed cpd_sweep's version, read once per process (1-2 ms a metadata read)."""
     try:
         return metadata.version("cpd_sweep")
     except metadata.PackageNotFoundError:

@@ -49,9 +49,11 @@ def parameter_variables(sweep) -> dict:
     return out
 
 
-def sweep_attrs(sweep) -> dict:
-    """Global attributes: which variables are fixed parameters, the solver, the trace stride."""
-    return {"fixed_parameters": " ".join(parameter_variables(sweep)),
+def sweep_attrs(sweep, fixed: dict | None = None) -> dict:
+    """Global attributes: which variables are fixed parameters (``fixed``: the sweep's
+    :func:`parameter_variables`, if already made), the solver, the trace stride."""
+    return {"fixed_parameters": " ".join(parameter_variables(sweep) if fixed is None
+                                         else fixed),
             "solver_json": json.dumps(dataclasses.asdict(sweep.solver)),
             "trace_stride": int(sweep.output.stride if sweep.output.traces else 0)}
 

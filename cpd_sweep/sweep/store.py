@@ -85,7 +85,8 @@ def build_roots(sweep, points: dict, history: str, git=None) -> xr.Dataset:
                                       "(conjugates counted; -1 where the point failed)"}),
         ("status", status, STATUS_ATTRS),
         ("message", message, {"long_name": "why a point failed, or a warning"}))}
-    data.update(parameter_variables(sweep))  # every fixed parameter, with units
+    fixed = parameter_variables(sweep)
+    data.update(fixed)  # every fixed parameter, with units
     ds = xr.Dataset(data, coords=axis_coords(grid))
     counts = {s.name: int(np.count_nonzero(status == s)) for s in PointStatus}
     ds.attrs.update(provenance_attrs(git))
@@ -96,7 +97,7 @@ def build_roots(sweep, points: dict, history: str, git=None) -> xr.Dataset:
         "method": "leading characteristic root of the model linearised about steady "
                   "drilling (cpd_sweep.stability_roots, count=1; docs/model.md)",
         "n_points": n, **{f"n_{k}": v for k, v in counts.items()}, "history": history,
-        **sweep_attrs(sweep)})
+        **sweep_attrs(sweep, fixed)})
     return ds
 
 
@@ -181,7 +182,8 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
         state_vars, state_dims = state_data(dims, shape, points)
         data.update(state_vars)
         coords.update(state_dims)
-    data.update(parameter_variables(sweep))  # every fixed parameter, with units
+    fixed = parameter_variables(sweep)
+    data.update(fixed)  # every fixed parameter, with units
     if n_time:
         coords["time"] = ("time", time_axis, TIME_ATTRS)
     ds = xr.Dataset(data, coords=coords)
@@ -207,7 +209,7 @@ def build_dataset(sweep, points: dict, history: str, git=None) -> xr.Dataset:
         **{f"n_{k}": v for k, v in counts.items()},
         "t_transient": float(solver.t_transient),  # s: start of the summaries' window
         "history": history,
-        **sweep_attrs(sweep),  # fixed_parameters, solver_json, trace_stride
+        **sweep_attrs(sweep, fixed),  # fixed_parameters, solver_json, trace_stride
         **({EPOCH_ATTR: out.time_epoch} if out.time_epoch else {}),  # io writes calendar time
     })
     return ds
