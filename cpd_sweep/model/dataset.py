@@ -67,42 +67,42 @@ def _version() -> str:
 
 class GitQuery:
     """The source tree's git commit and whether tracked files have uncommitted changes, asked
-    of git in two subprocesses started at once, in the background: :meth:`result` waits for
-    them (once). A sweep starts it first and reads it when it writes, so the two git calls
-    (30-60 ms of wall time on a loaded machine) overlap its set-up and its points."""
+    of git in one subprocess (``status --porcelain=v2 --branch``: the commit in its header,
+    the changed tracked files after it) started in the background: :meth:`result` waits for
+    it (once). A sweep starts it first and reads it when it writes, so the git call (30-60 ms
+    of wall time on a loaded machine) overlaps its set-up and its points; one process, not
+    two: each start costs the caller 3 ms (benchmarks/README.md, "Short sweeps, round 2")."""
 
-    COMMANDS = (("rev-parse", "HEAD"), ("status", "--porcelain", "--untracked-files=no"))
+    COMMAND = ("status", "--porcelain=v2", "--branch", "--untracked-files=no")
 
     def __init__(self):
         here = str(Path(__file__).resolve().parent)
-        self._procs, self._result = [], None
         try:
-            for args in self.COMMANDS:
-                self._procs.append(subprocess.Popen(
-                    ["git", "-C", here, *args], stdout=subprocess.PIPE,
-                    stderr=subprocess.DEVNULL, text=True))
+            self._proc = subprocess.Popen(["git", "-C", here, *self.COMMAND],
+                                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                          text=True)
         except OSError:  # no git: "unknown"
-            self._procs = None
+            self._proc = None
+        self._result = None
 
     def result(self) -> tuple[str, str]:
-        """``(commit, dirty)``: the commit hash or "unknown" outside a checkout, and "true",
-        "false" or "unknown"."""
+        """``(commit, dirty)``: the commit hash or "unknown" outside a checkout (or before its
+        first commit), and "true", "false" or "unknown"."""
         if self._result is None:
             self._result = ("unknown", "unknown")
-            if self._procs is not None:
-                outs = []
-                for proc in self._procs:
-                    try:
-                        out, _ = proc.communicate(timeout=5)
-                    except subprocess.TimeoutExpired:
-                        proc.kill()
-                        proc.communicate()
-                        out = None
-                    outs.append(out if proc.returncode == 0 else None)
-                commit, status = outs
-                self._result = (commit.strip() if commit is not None else "unknown",
-                                ("true" if status.strip() else "false") if status is not None
-                                else "unknown")
+            if self._proc is not None:
+                try:
+                    out, _ = self._proc.communicate(timeout=5)
+                except subprocess.TimeoutExpired:
+                    self._proc.kill()
+                    self._proc.communicate()
+                    out = None
+                if out is not None and self._proc.returncode == 0:
+                    lines = out.splitlines()
+                    oid = [ln.split()[2] for ln in lines if ln.startswith("# branch.oid ")]
+                    commit = oid[0] if oid and oid[0] != "(initial)" else "unknown"
+                    changed = any(ln and not ln.startswith("#") for ln in lines)
+                    self._result = (commit, "true" if changed else "false")
         return self._result
 
 
