@@ -25,10 +25,11 @@ _ATTR_TYPES = (str, Number, np.ndarray, np.number, list, tuple, bytes)
 
 
 def _kind(var) -> str | None:
-    """``"num"`` (integer or float), ``"str"`` (unicode or an object array of str only), or
-    None (anything else: booleans, dates, complex, bytes, objects that are not all str)."""
+    """``"num"`` (a signed integer or a 32/64-bit float), ``"str"`` (unicode or an object
+    array of str only), or None (anything else: booleans, unsigned, non-native byte order,
+    dates, complex, bytes, objects that are not all str)."""
     kind = var.dtype.kind
-    if kind in "iuf":
+    if var.dtype.isnative and var.dtype.str[1:] in ("f4", "f8", "i1", "i2", "i4", "i8"):
         return "num"
     if kind == "U":
         return "str"

@@ -141,7 +141,9 @@ def test_what_the_direct_writer_cannot_write_goes_through_xarray(tmp_path):
     ds = sample()
     for odd in (ds.assign(flag=(("a",), np.array([True, False] * 2 + [True]))),  # bool
                 ds.assign(when=((), np.datetime64("2026-01-01"))),
-                ds.assign(gap=(("a",), np.array(["x", None, "y", "z", "w"], dtype=object)))):
+                ds.assign(gap=(("a",), np.array(["x", None, "y", "z", "w"], dtype=object))),
+                ds.assign(big=(("a",), np.arange(5.0).astype(">f8"))),  # byte order
+                ds.assign(count=(("a",), np.arange(5, dtype=np.uint16)))):
         assert not ncwrite.writable(odd, encoding_for(odd))
         to_netcdf4(odd, tmp_path / "odd.nc", encoding_for(odd))
         with xr.open_dataset(tmp_path / "odd.nc") as back:
