@@ -105,8 +105,8 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
         # the impact loads once per distinct time of the step (t, t + dt/2, t + dt)
         fa, ft = impact_loads(p, t)
         # k1, and the stage state y + dt/2 k1 in the same chain passes
-        rhs_rk4(t, y_v, p, rows, hist, meta, diag, fa, ft, sector, recorded, RK4_STAGE, half,
-                y_v, k1_v, k2_v, stage_b)
+        rhs_rk4(t, y_v, p, rows, hist, meta, diag, fa, ft, sector, True, recorded, RK4_STAGE,
+                half, y_v, k1_v, k2_v, stage_b)
         if recorded:
             _record(trace, col, t, y, diag, n)
             col += 1
@@ -119,15 +119,15 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
             break
         t_half = t + half
         fa, ft = impact_loads(p, t_half)
-        rhs_rk4(t_half, stage_b, p, rows, hist, meta, diag, fa, ft, sector, False, RK4_STAGE,
-                half, y_v, k2_v, k2_v, stage_a)  # k2; y + dt/2 k2
-        rhs_rk4(t_half, stage_a, p, rows, hist, meta, diag, fa, ft, sector, False, RK4_SUM, dt,
-                y_v, k1_v, k2_sum, stage_b)  # k3; k1 + 2 (k2 + k3); y + dt k3
+        rhs_rk4(t_half, stage_b, p, rows, hist, meta, diag, fa, ft, sector, False, False,
+                RK4_STAGE, half, y_v, k2_v, k2_v, stage_a)  # k2; y + dt/2 k2
+        rhs_rk4(t_half, stage_a, p, rows, hist, meta, diag, fa, ft, sector, False, False,
+                RK4_SUM, dt, y_v, k1_v, k2_sum, stage_b)  # k3; k1 + 2 (k2 + k3); y + dt k3
         t_end = t + dt
         fa, ft = impact_loads(p, t_end)
         th0, om0, u0, v0 = y[2 * n + b], y[3 * n + b], y[b], y[n + b]
-        rhs_rk4(t_end, stage_b, p, rows, hist, meta, diag, fa, ft, sector, False, RK4_COMBINE,
-                sixth, y_v, k1_v, k1_v, k1_v)  # k4; y += dt/6 (k1 + 2 (k2 + k3) + k4)
+        rhs_rk4(t_end, stage_b, p, rows, hist, meta, diag, fa, ft, sector, False, False,
+                RK4_COMBINE, sixth, y_v, k1_v, k1_v, k1_v)  # k4; y += dt/6 (k1 + 2 (k2 + k3) + k4)
         if not (abs(y[b]) < BLOW_UP and abs(y[n + b]) < BLOW_UP
                 and abs(y[2 * n + b]) < BLOW_UP and abs(y[3 * n + b]) < BLOW_UP):
             status = STATUS_NON_FINITE

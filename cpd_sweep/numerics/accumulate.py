@@ -18,7 +18,7 @@ import math
 
 from cpd_sweep.numerics.compensated import comp_add as _add
 from cpd_sweep.numerics.compensated import comp_total as _total
-from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.jit import njit, njit_inline
 from cpd_sweep.numerics.slow import (N_SLOW, slow_finalize, slow_reset, slow_ring_size,
                                      slow_update)
 
@@ -91,7 +91,7 @@ def acc_reset(acc, n_window, slow_m):
     slow_reset(acc, _SLOW, n_window, slow_m)
 
 
-@njit
+@njit_inline
 def acc_update(acc, t, bit_axial_acceleration, bit_axial_velocity, bit_rotary_speed,
                bit_axial_displacement, weight_on_bit, torque_on_bit, rotary_speed_ref,
                stick_threshold):

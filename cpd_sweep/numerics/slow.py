@@ -23,7 +23,7 @@ The slow section of the accumulator array starts at an offset ``o`` chosen by
 import math
 
 from cpd_sweep.numerics.compensated import comp_add, comp_total
-from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.jit import njit, njit_inline
 
 GROWTH_BLOCKS = 8
 # A block RMS below this fraction of Omega0 is rounding noise (or the filter's residue of the
@@ -43,7 +43,10 @@ _W0 = 8         # first raw sample (shift of the ring)
 _SUM = 9        # running sum of x over the last L + 1 samples (2 slots)
 _Y_MIN = 11
 _Y_MAX = 12
-_BLOCKS = 13    # per block: shift, sum d (2), sum d**2 (2), first time, last time
+_SLOT = 13      # ring slot of the next sample (its index modulo L + 2, counted)
+_AT_BLOCK = 14  # growth block of the next slow sample in the fit (counted; GROWTH_BLOCKS: past)
+_IN_BLOCK = 15  # its position inside that block (counted)
+_BLOCKS = 16    # per block: shift, sum d (2), sum d**2 (2), first time, last time
 _PER_BLOCK = 7
 N_SLOW = _BLOCKS + _PER_BLOCK * GROWTH_BLOCKS
 N_SLOW_OUT = 4  # S1_slow, growth_rate, growth_fit_start, growth_fit_end
@@ -91,7 +94,7 @@ def slow_reset(acc, o, n_window, m):
     acc[o + _Y_MAX] = -math.inf
 
 
-@njit
+@njit_inline
 def slow_update(acc, o, t, w):
     """Add the raw bit speed ``w`` [rad/s] at time ``t`` [s] (one window sample)."""
     i = int(acc[o + _COUNT])
@@ -106,7 +109,8 @@ def slow_update(acc, o, t, w):
         lo = int(acc[o + _L])
         ring = o + N_SLOW
         size = lo + 2
-        k = i % size  # the ring slot of sample i (one integer division per sample)
+        k = int(acc[o + _SLOT])  # the ring slot of sample i, i % size (counted, not divided)
+        acc[o + _SLOT] = k + 1 if k + 1 < size else 0
         acc[ring + k] = x
         comp_add(acc, o + _SUM, x)
         if i < lo + 1:
@@ -125,17 +129,27 @@ def slow_update(acc, o, t, w):
     if y > acc[o + _Y_MAX]:
         acc[o + _Y_MAX] = y
     block = int(acc[o + _BLOCK])
-    s = i - int(acc[o + _FILL]) - int(acc[o + _SKIP])
-    if block == 0 or s < 0 or s >= GROWTH_BLOCKS * block:
+    # slow sample s = i - fill - skip of the fit is in block s // block at s % block; both
+    # are counted from s = 0 (no integer division per sample)
+    if block == 0 or i < int(acc[o + _FILL]) + int(acc[o + _SKIP]):
         return
-    b = o + _BLOCKS + _PER_BLOCK * (s // block)
-    if s % block == 0:
+    q = int(acc[o + _AT_BLOCK])
+    if q >= GROWTH_BLOCKS:
+        return
+    r = int(acc[o + _IN_BLOCK])
+    b = o + _BLOCKS + _PER_BLOCK * q
+    if r == 0:
         acc[b] = y
         acc[b + 5] = t
     d = y - acc[b]
     comp_add(acc, b + 1, d)
     comp_add(acc, b + 3, d * d)
     acc[b + 6] = t
+    if r + 1 == block:
+        acc[o + _AT_BLOCK] = q + 1
+        acc[o + _IN_BLOCK] = 0
+    else:
+        acc[o + _IN_BLOCK] = r + 1
 
 
 @njit

@@ -24,7 +24,7 @@ right-hand-side call at that time. With equal phases the torsional waveform is t
 """
 import math
 
-from cpd_sweep.numerics.jit import njit
+from cpd_sweep.numerics.jit import njit, njit_inline
 
 
 @njit
@@ -67,7 +67,7 @@ def impact_load(amplitude, kind, omega, phase, envelope, t):
     return amplitude * envelope * waveform(kind, omega * t + phase)
 
 
-@njit
+@njit_inline
 def impact_loads(p, t):
     """``(F_a, F_t)`` [N, N m] at time ``t`` [s] for the run record ``p``: each is
     :func:`impact_load` of its amplitude and phase, bit for bit, and 0.0 for an imposed

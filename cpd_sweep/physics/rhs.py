@@ -200,16 +200,19 @@ def rhs(t, x, dx, p, rows, hist, meta, diag, fa, ft, sector, want_tau):
     (``physics.impact.impact_loads``), ``sector`` is :func:`blade_sector`. Writes the weight
     and torque on bit, depth of cut, hook load and surface torque into ``diag``, and the
     delay ``tau`` [s] if ``want_tau`` (else ``diag[D_TAU]`` keeps its value)."""
-    rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_tau, RK4_DERIV, 0.0, dx, dx,
-            dx, dx)
+    rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, True, want_tau, RK4_DERIV, 0.0, dx,
+            dx, dx, dx)
 
 
 @njit_inline
-def rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_tau, mode, h, y, ka, kb, nxt):
+def rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_diag, want_tau, mode, h, y, ka,
+            kb, nxt):
     """:func:`rhs` at ``x`` with the RK4 work of one stage done in the same chain passes
     (``numerics.rk4.rk4_node``, ``mode`` and ``h`` [s]; ``y``, ``ka``, ``kb``, ``nxt``:
     :func:`state_views` tuples of the accepted state, the two derivative rows and the next
-    stage state). With ``RK4_DERIV`` it is :func:`rhs` with ``dx = ka``."""
+    stage state). With ``RK4_DERIV`` it is :func:`rhs` with ``dx = ka``. ``diag`` is written
+    only if ``want_diag`` (a constant at each call site: the step's first call, whose values
+    the traces and summaries read; the other three calls' would be overwritten unread)."""
     u, v, th, om = x
     n = u.size
     b = n - 1
@@ -227,7 +230,8 @@ def rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_tau, mode, h, 
                                            rows[ROW_K_TORSION], rows[ROW_C_TORSION],
                                            rows[ROW_DRAG_AXIAL], rows[ROW_DRAG_TORSION], doc, fa,
                                            ft)
-        acc_b = (v_b - v[b]) / p.dt  # at a step's first call: the change over the last step
+        if want_diag:  # at a step's first call: the change over the last step
+            acc_b = (v_b - v[b]) / p.dt
         v[b] = v_b
         om[b] = om_b
     elif p.law == 1:
@@ -258,13 +262,14 @@ def rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_tau, mode, h, 
             # held: the rock returns the applied torque plus j omega_b / dt, which brings the
             # speed to zero within a few steps instead of letting it chatter about zero
             tob = t_app + om[b] / (rows[ROW_INV_INERTIA][b] * p.dt)
-    diag[D_WOB] = wob
-    diag[D_TOB] = tob
-    diag[D_DOC] = doc
-    if want_tau:
-        diag[D_TAU] = t - history_time(hist, meta, k0, k1, s)
-    diag[D_HOOK] = hook
-    diag[D_SURFACE_TORQUE] = surface_torque
+    if want_diag:
+        diag[D_WOB] = wob
+        diag[D_TOB] = tob
+        diag[D_DOC] = doc
+        if want_tau:
+            diag[D_TAU] = t - history_time(hist, meta, k0, k1, s)
+        diag[D_HOOK] = hook
+        diag[D_SURFACE_TORQUE] = surface_torque
 
     chain_stage(u, v, rows[ROW_INV_MASS], rows[ROW_K_AXIAL], rows[ROW_C_AXIAL], rows[ROW_WEIGHT],
                 -hook, fa - wob, rows[ROW_DRAG_AXIAL], p.drag, p.axial_imposed, mode, h, y[0],
@@ -273,6 +278,8 @@ def rhs_rk4(t, x, p, rows, hist, meta, diag, fa, ft, sector, want_tau, mode, h, 
                 rows[ROW_ZERO], surface_torque, ft - tob, rows[ROW_DRAG_TORSION], p.drag,
                 p.torsional_imposed, mode, h, y[2], y[3], ka[2], ka[3], kb[2], kb[3], nxt[2],
                 nxt[3])
+    if not want_diag:
+        return
     if p.massless == 1:
         diag[D_BIT_ACC] = acc_b
     elif mode == RK4_DERIV or mode == RK4_STAGE:  # ka's velocity row: this call's accelerations
