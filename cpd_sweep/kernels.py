@@ -25,6 +25,11 @@ STATUS_OK, STATUS_NON_FINITE = 0, 1
 BLOW_UP = 1e12
 
 
+def work_shape(n):
+    """Shape of :func:`integrate`'s ``work`` scratch for a chain of ``n`` nodes."""
+    return 5, max(4 * n, n + N_DIAG)
+
+
 @njit
 def _record(trace, col, t, y, diag, n):
     b = n - 1
@@ -59,11 +64,11 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
     chain : (N_CHAIN_ROWS, n) float64 chain table
     y : (4 n,) float64 initial state, overwritten with the final state
     hist, meta : delay history (``numerics.history``), initialised
-    work : (6, max(4 n, n + N_DIAG)) float64 scratch (rows 0-1: k1 (then k1 + 2 (k2 + k3))
+    work : :func:`work_shape` ``(n)`` float64 scratch (rows 0-1: k1 (then k1 + 2 (k2 + k3))
         and k2, of which only the acceleration blocks are written until the sum; rows 2-3:
         the stage states, each written by the pass before the one that reads it (the chain
-        passes do the RK4 stage work, ``numerics.rk4.rk4_node``); row 4 unused; row 5: unused
-        for the first n, then diagnostics)
+        passes do the RK4 stage work, ``numerics.rk4.rk4_node``); row 4: unused for the first
+        n, then diagnostics)
     trace : (N_TRACES, n_out) float64, filled at every step ``k`` with ``step0 + k`` a multiple
         of ``stride`` (n_out may be 0); step ``k`` is at ``t = t0 + (step0 + k) dt``
     acc : (acc_length(slow_samples(omega_impact, Fa, Ft, dt)),) float64 accumulator scratch
@@ -74,7 +79,7 @@ def integrate(p, chain, y, hist, meta, work, trace, acc, summary, first, stop):
     n = chain.shape[1]
     b = n - 1
     k1 = work[0]
-    diag = work[5, n:n + N_DIAG]
+    diag = work[4, n:n + N_DIAG]
     # views made once: the step loop must create none (each costs reference counting)
     rows = chain_rows(chain)
     y_v, k1_v, k2_v = state_views(y, n), state_views(k1, n), state_views(work[1], n)

@@ -44,7 +44,6 @@ from cpd_sweep.physics.layout import (
     LAW_CODES,
     MOTION_CODES,
     N_CHAIN_ROWS,
-    N_DIAG,
     N_TRACES,
     ROW_C_AXIAL,
     ROW_C_TORSION,
@@ -230,7 +229,7 @@ def run_point(p, solver: Solver = Solver(), output: Output = Output(),
     n_steps = int(rec.n_steps[0])
     traces = np.full((N_TRACES, trace_count(step0, n_steps, output.stride)), np.nan)
     summary = np.full(len(SUMMARY_NAMES), np.nan)
-    work = np.zeros((6, max(4 * n, n + N_DIAG)))
+    work = np.zeros(kernels.work_shape(n))
     acc = np.zeros(acc_length(slow_samples(rec.omega_impact[0], rec.Fa[0], rec.Ft[0], dt)))
     table, stop = chain_table(p, chain), n_steps + 1
     size = stop if progress is None else max(1, math.ceil(PROGRESS_SLICE_S / dt))

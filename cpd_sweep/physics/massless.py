@@ -75,20 +75,20 @@ def massless_bit(u, v, th, om, p, k_a, c_a, k_t, c_t, drag_a, drag_t, doc, fa, f
     k_f = 0.5 * p.mu * p.gamma * p.a                       # T_f / W_f [m]
     push = k_a[b - 1] * (u[b - 1] - u[b]) + c_a[b - 1] * v[b - 1] + fa
     twist = k_t[b - 1] * (th[b - 1] - th[b]) + c_t[b - 1] * om[b - 1] + ft
+    if p.torsional_imposed == 1:  # the law at the imposed speed; the axial speed as the channel
+        om_b = om[b]
+        cut = 1.0 if om_b >= 0.0 else 0.0
+        if p.axial_imposed == 1:
+            v_b = v[b]
+            w_f = w_max * (1.0 if v_b >= 0.0 else 0.0)
+        else:
+            v_b, w_f = axial_branch(push - cut * w_cut, ca_tot, w_max)
+        return v_b, om_b, cut * w_cut + w_f, cut * t_cut + k_f * w_f * sign(om_b)
     if p.axial_imposed == 1:
         v_b = v[b]
         w_f = w_max * (1.0 if v_b >= 0.0 else 0.0)
-        if p.torsional_imposed == 1:
-            om_b = om[b]
-            cut = 1.0 if om_b >= 0.0 else 0.0
-            return v_b, om_b, cut * w_cut + w_f, cut * t_cut + k_f * w_f * sign(om_b)
         om_b, tob = torsional_branch(twist, ct_tot, t_cut, k_f * w_f)
         return v_b, om_b, (w_cut if om_b >= 0.0 else 0.0) + w_f, tob
-    if p.torsional_imposed == 1:
-        om_b = om[b]
-        cut = 1.0 if om_b >= 0.0 else 0.0
-        v_b, w_f = axial_branch(push - cut * w_cut, ca_tot, w_max)
-        return v_b, om_b, cut * w_cut + w_f, cut * t_cut + k_f * w_f * sign(om_b)
     # turning forward or held: the cutting force is on
     v_b, w_f = axial_branch(push - w_cut, ca_tot, w_max)
     om_b, tob = torsional_branch(twist, ct_tot, t_cut, k_f * w_f)

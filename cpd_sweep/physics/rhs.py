@@ -76,41 +76,13 @@ def chain_acceleration(x, xd, inv_m, k, c, load, top_load, bit_load, f, out):
 
 
 @njit_inline
-def chain_acceleration_fused(x, xd, inv_m, k, c, load, top_load, bit_load, out, dx):
-    """:func:`chain_acceleration` in one pass, bit for bit: each element force is computed
-    once and carried to the next node in a register, and ``dx = xd`` (the kinematic half of
-    the derivative) is copied in the same loop."""
-    n = x.size
-    dx[0] = xd[0]
-    if n == 1:
-        out[0] = (top_load + bit_load + load[0]) * inv_m[0]
-        return
-    f_prev = k[0] * (x[1] - x[0]) + c[0] * (xd[1] - xd[0])
-    out[0] = (f_prev + top_load + load[0]) * inv_m[0]
-    for i in range(1, n - 1):
-        dx[i] = xd[i]
-        f_i = k[i] * (x[i + 1] - x[i]) + c[i] * (xd[i + 1] - xd[i])
-        out[i] = (f_i - f_prev + load[i]) * inv_m[i]
-        f_prev = f_i
-    dx[n - 1] = xd[n - 1]
-    out[n - 1] = (bit_load - f_prev + load[n - 1]) * inv_m[n - 1]
-
-
-@njit_inline
-def add_drag(xd, inv_m, drag, out):
-    """Add the absolute (mud) drag ``-drag_i xd_i`` of every node to the accelerations ``out``
-    (``drag`` in N s/m or N m s/rad per node)."""
-    for i in range(xd.size):
-        out[i] -= drag[i] * xd[i] * inv_m[i]
-
-
-@njit_inline
 def _chain_stage(x, xd, inv_m, k, c, load, top_load, bit_load, drag, drag_on, mode, h, yx, yxd,
                  ax, axd, bx, bxd, nx, nxd):
-    """:func:`chain_acceleration_fused` plus :func:`add_drag` (if ``drag_on``), each node's
+    """:func:`chain_acceleration` plus the absolute drag ``-drag_i xd_i`` (if ``drag_on``) in
+    one pass, each element force carried to the next node in a register and each node's
     acceleration handed to ``numerics.rk4.rk4_node`` as soon as it is known (the RK4 work of
-    ``mode`` and ``h`` on the rows ``yx .. nxd``), in the same pass; bit for bit the two
-    passes and the stage loop. Node 0 is in the loop: with ``-top_load`` as the force of the
+    ``mode`` and ``h`` on the rows ``yx .. nxd``); bit for bit the two passes, the drag loop
+    and the stage loop. Node 0 is in the loop: with ``-top_load`` as the force of the
     element above it, its balance ``(f_0 - (-top_load)) + load_0`` is ``(f_0 + top_load) +
     load_0`` exactly (IEEE ``x - (-y)`` is ``x + y``), so only the bit node is peeled and the
     vector loop's scalar tail is ``(n - 1) mod width`` nodes (none at 81 nodes, 8 wide)."""

@@ -1,6 +1,6 @@
 """The kernel's fast paths (issue 17, item 1) against the straightforward code they replace, bit
-for bit: the fused chain pass against the two-pass ``chain_acceleration``, an RK4 step whose
-chain passes do the stage work (``chain_stage``) against the separate stage and combine
+for bit: an RK4 step whose chain passes do the stage work (``chain_stage``) against the
+two-pass ``chain_acceleration``, a separate drag loop and the separate stage and combine
 loops, the impact loads evaluated once per time against ``impact_load`` per channel, and the
 delay ``tau`` computed only on recorded steps against a run that records every step."""
 import math
@@ -15,23 +15,7 @@ from cpd_sweep.physics.impact import impact_envelope, impact_load, impact_loads
 from cpd_sweep.physics.layout import TRACE_NAMES
 from cpd_sweep.numerics.rk4 import (RK4_COMBINE, RK4_DERIV, RK4_STAGE, RK4_SUM, rk4_combine,
                                     rk4_stage)
-from cpd_sweep.physics.rhs import (add_drag, chain_acceleration, chain_acceleration_fused,
-                                   chain_stage)
-
-
-@pytest.mark.parametrize("n", [1, 2, 3, 81])
-def test_fused_chain_pass_equals_the_two_pass_chain(n):
-    rng = np.random.default_rng(n)
-    x, xd, inv_m, load = (rng.normal(size=n) for _ in range(4))
-    k, c = rng.uniform(1e3, 1e9, n), rng.uniform(1.0, 1e5, n)
-    k[-1] = c[-1] = 0.0  # element rows hold 0 in the last column (layout)
-    top, bit = rng.normal(), rng.normal()
-    ref = np.zeros(n)
-    chain_acceleration(x, xd, inv_m, k, c, load, top, bit, np.zeros(n), ref)
-    out, dx = np.full(n, np.nan), np.full(n, np.nan)
-    chain_acceleration_fused(x, xd, inv_m, k, c, load, top, bit, out, dx)
-    assert np.array_equal(out, ref)
-    assert np.array_equal(dx, xd)
+from cpd_sweep.physics.rhs import chain_acceleration, chain_stage
 
 
 def _chain(n, seed):
@@ -43,16 +27,17 @@ def _chain(n, seed):
 
 
 def _derivative(y, rows, loads, drag_on, imposed):
-    """``(xd, a)`` of one channel at ``y = (x, xd)`` the plain way: fused pass, then drag."""
+    """``(xd, a)`` of one channel at ``y = (x, xd)`` the plain way: the two-pass chain, then
+    the drag ``-drag_i xd_i / m_i`` in its own loop."""
     n = y.size // 2
     inv_m, k, c, load, drag = rows
     out = np.zeros(2 * n)
+    out[:n] = y[n:]
     if imposed:
-        out[:n] = y[n:]
         return out
-    chain_acceleration_fused(y[:n], y[n:], inv_m, k, c, load, *loads, out[n:], out[:n])
+    chain_acceleration(y[:n], y[n:], inv_m, k, c, load, *loads, np.zeros(n), out[n:])
     if drag_on:
-        add_drag(y[n:], inv_m, drag, out[n:])
+        out[n:] -= drag * y[n:] * inv_m
     return out
 
 
