@@ -12,15 +12,14 @@ from __future__ import annotations
 
 import logging
 import math
-import queue
 import sys
-import threading
 import time
 import uuid
 from contextlib import contextmanager
 
 from cpd_sweep.config import merged_params
 from cpd_sweep.model.stability import known_limits
+from cpd_sweep.sweep.drain import Drain
 from cpd_sweep.sweep.grid import cost_groups, point_costs
 from cpd_sweep.sweep.pacing import Pacer
 from cpd_sweep.sweep.records import PointRecord, PointStatus
@@ -199,42 +198,6 @@ def scheduler_client(compute: Compute, warm: bool = True, quiet: bool = True):
             cluster.close()
 
 
-class _Drain:
-    """``on_result`` in a thread of its own, in order. dask's local schedulers hand a worker
-    its next task only after the driver's callback for the last one returns, so the journal's
-    work (a record flushed, an fsync at most once a second: 1-4 ms) would sit between a
-    worker's tasks (19 ms in 60 s runs of 4 tasks; benchmarks/README.md, "Short sweeps,
-    round 2"). An error in ``on_result`` (e.g. a full disk) is raised in the driver at the
-    next finished task, which stops the fan-out, or by :meth:`close`."""
-
-    def __init__(self, on_result):
-        self.on_result, self.error = on_result, None
-        self.queue: queue.SimpleQueue = queue.SimpleQueue()
-        self.thread = threading.Thread(target=self._run, name="cpd-sweep-results",
-                                       daemon=True)
-        self.thread.start()
-
-    def _run(self) -> None:
-        while (records := self.queue.get()) is not None:
-            if self.error is None:
-                try:
-                    self.on_result(records)
-                except BaseException as exc:  # noqa: BLE001 (raised in the driver)
-                    self.error = exc
-
-    def put(self, records) -> None:
-        if self.error is not None:
-            raise self.error
-        self.queue.put(records)
-
-    def close(self, reraise: bool = True) -> None:
-        """Wait until every queued result went through ``on_result``."""
-        self.queue.put(None)
-        self.thread.join()
-        if reraise and self.error is not None:
-            raise self.error
-
-
 def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None,
              client=None, task=run_chunk, after=None) -> None:
     """Run ``task(chunk, *args)`` for every chunk; ``on_result(records)`` in the driver
@@ -259,7 +222,7 @@ def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None,
     if client is None:
         from dask.callbacks import Callback
 
-        drain = _Drain(on_result) if compute.scheduler != "synchronous" else None
+        drain = Drain(on_result) if compute.scheduler != "synchronous" else None
 
         class Sink(Callback):
             def _posttask(self, key, result, dsk, state, worker_id):
@@ -271,12 +234,14 @@ def _fan_out(chunks, args, compute: Compute, on_result, on_start=lambda: None,
             with Sink():  # chunksize=1: dask would otherwise hand out (and return) 6 at a time
                 dask.compute(*tasks, scheduler=compute.scheduler,
                              num_workers=compute.workers, chunksize=1)
-        except BaseException:
+            if drain:
+                drain.close()  # (inside the try: a Ctrl-C here still waits for the journal)
+        except BaseException as exc:
             if drain:
                 drain.close(reraise=False)  # the points finished so far still reach the journal
+                if drain.error is not None and drain.error is not exc:
+                    raise exc from drain.error  # (the journal's error is not hidden)
             raise
-        if drain:
-            drain.close()
         return
     from distributed import as_completed
 
