@@ -10,7 +10,7 @@ operation, a lazily indexed array wrapper per variable) than in libnetcdf; bench
 the ``coordinates`` attributes, compression and chunking left to the same library defaults)
 and says ``False`` for anything else, which the caller then writes through xarray
 (:func:`cpd_sweep.io.to_netcdf4`). Same file: tested variable by variable and header by header
-against xarray's (tests/io/test_ncwrite.py).
+against xarray's (tests/test_netcdf_write.py).
 """
 from __future__ import annotations
 
@@ -42,6 +42,14 @@ def _plain_attrs(attrs: dict) -> bool:
     return all(isinstance(k, str) and k and isinstance(v, _ATTR_TYPES)
                and not isinstance(v, bool) and k not in ("_FillValue", "coordinates")
                for k, v in attrs.items())
+
+
+def _is_list_of_strings(value) -> bool:
+    """xarray's rule for a global attribute written as NC_STRING
+    (``xarray.backends.netCDF4_._is_list_of_strings``): more than one string; a one-element
+    list or tuple is NC_CHAR, like a str."""
+    arr = np.asarray(value)
+    return arr.dtype.kind in "US" and arr.size > 1
 
 
 def _coordinates(ds) -> tuple:
@@ -94,8 +102,7 @@ def write(ds, path: str | Path, encoding: dict) -> None:
         if global_coords:
             attrs["coordinates"] = global_coords
         for key, value in attrs.items():
-            if isinstance(value, (list, tuple)) and value and all(isinstance(v, str)
-                                                                  for v in value):
+            if _is_list_of_strings(value):
                 nc.setncattr_string(key, value)
             else:
                 nc.setncattr(key, value)

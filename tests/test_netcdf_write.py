@@ -4,6 +4,8 @@ and on-disk encodings (dtype, compression, fill values), for each kind of variab
 file holds; the direct netCDF4-python writer (``cpd_sweep.ncwrite``, which ``to_netcdf4``
 uses for such Datasets) makes it header for header (libnetcdf's own view: attribute order and
 values, dimensions, dtypes, chunking, filters, endianness) and value for value."""
+import ctypes
+
 import netCDF4
 import numpy as np
 import pytest
@@ -58,20 +60,53 @@ def test_dask_backed_data_written_too(tmp_path):
         assert back.identical(sample())
 
 
+def _libnetcdf() -> ctypes.CDLL:
+    """The libnetcdf netCDF4-python loaded (its wheel bundles one), for what netCDF4-python
+    does not say: the type of an attribute (NC_CHAR and NC_STRING both read back as str)."""
+    with open("/proc/self/maps") as maps:
+        paths = {line.split()[-1] for line in maps if "libnetcdf" in line.split()[-1]}
+    if len(paths) != 1:
+        pytest.skip(f"cannot tell which libnetcdf is loaded: {sorted(paths)}")
+    return ctypes.CDLL(paths.pop())
+
+
+def atttype(nc, varid: int, name: str) -> int:
+    """The nc_type of attribute ``name`` of variable ``varid`` (-1: global), e.g. 2 NC_CHAR,
+    12 NC_STRING."""
+    out = ctypes.c_int()
+    status = _libnetcdf().nc_inq_atttype(nc._grpid, varid, name.encode(), ctypes.byref(out))
+    assert status == 0, (name, status)
+    return out.value
+
+
 def header(path) -> list:
-    """What libnetcdf says of a file: its format, global attributes (in order, with values),
-    dimensions, and every variable's dtype, dimensions, chunking, filters, endianness,
-    attributes (in order, with values) and raw values."""
+    """What libnetcdf says of a file: its format, global attributes (in order, with types and
+    values), dimensions, and every variable's dtype, dimensions, chunking, filters, endianness,
+    attributes (in order, with types and values) and raw values."""
     with netCDF4.Dataset(path) as nc:
         nc.set_auto_maskandscale(False)
-        out = [nc.data_model, [(k, repr(nc.getncattr(k))) for k in nc.ncattrs()],
+        out = [nc.data_model,
+               [(k, atttype(nc, -1, k), repr(nc.getncattr(k))) for k in nc.ncattrs()],
                [(d.name, len(d), d.isunlimited()) for d in nc.dimensions.values()]]
         for v in nc.variables.values():
             values = v[...]
             out.append((v.name, str(v.dtype), v.dimensions, v.chunking(), v.filters(),
-                        v.endian(), [(k, repr(v.getncattr(k))) for k in v.ncattrs()],
+                        v.endian(),
+                        [(k, atttype(nc, v._varid, k), repr(v.getncattr(k)))
+                         for k in v.ncattrs()],
                         repr(np.asarray(values).tolist())))
     return out
+
+
+def test_header_sees_attribute_types(tmp_path):
+    """The check above can fail on a type alone: one-element list of str as NC_CHAR
+    (``setncattr``) and as NC_STRING (``setncattr_string``) read back alike in netCDF4-python."""
+    with netCDF4.Dataset(tmp_path / "char.nc", "w") as nc:
+        nc.setncattr("a", ["only"])
+    with netCDF4.Dataset(tmp_path / "string.nc", "w") as nc:
+        nc.setncattr_string("a", ["only"])
+    char, string = header(tmp_path / "char.nc"), header(tmp_path / "string.nc")
+    assert char[1] == [("a", 2, "'only'")] and string[1] == [("a", 12, "'only'")]
 
 
 def same_files(ds, enc, tmp_path):
@@ -93,6 +128,16 @@ def test_direct_writer_same_header_as_xarray(tmp_path, float32):
     ds = sample().assign_coords(t0=((), 0.5, {"units": "s"}),  # a 0-d coordinate (all vars)
                                 b_code=("b", np.int32([1, 2, 3])))  # one of some vars only
     same_files(ds, encoding_for(ds, float32), tmp_path)
+
+
+def test_lists_of_strings_as_attributes_typed_as_xarray_types_them(tmp_path):
+    """xarray's rule (``netCDF4_._is_list_of_strings``): a global attribute that is an array
+    of more than one string is NC_STRING, a one-element list or tuple NC_CHAR; variables'
+    attributes all through ``setncatts``."""
+    ds = sample()
+    ds.attrs.update(one=["only"], one_tuple=("t",), names=["x", "yz"], pair=("p", "q"))
+    ds["bit_mass"].attrs.update(refs=["one"], both=["a", "b"])
+    same_files(ds, encoding_for(ds), tmp_path)
 
 
 SWEEP = """
