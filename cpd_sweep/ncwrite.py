@@ -22,6 +22,15 @@ import numpy as np
 # the encoding keys this writer understands (any other: xarray writes the file)
 _ENCODING_KEYS = {"zlib", "complevel", "dtype", "_FillValue"}
 _ATTR_TYPES = (str, Number, np.ndarray, np.number, list, tuple, bytes)
+# keys of a variable's own encoding by which xarray changes the attributes it writes
+# ("coordinates" and ``xarray.conventions.CF_RELATED_DATA``): then xarray writes the file
+try:
+    from xarray.conventions import CF_RELATED_DATA as _CF_RELATED
+except ImportError:  # (a private name; its value in xarray 2026.9)
+    _CF_RELATED = ("bounds", "grid_mapping", "climatology", "geometry", "node_coordinates",
+                   "node_count", "part_node_count", "interior_ring", "cell_measures",
+                   "formula_terms")
+_CF_ENCODING_KEYS = {"coordinates", *_CF_RELATED}
 
 
 def _kind(var) -> str | None:
@@ -77,6 +86,8 @@ def writable(ds, encoding: dict) -> bool:
         return False
     for name, var in ds.variables.items():
         enc = encoding.get(name, {})
+        if _CF_ENCODING_KEYS & set(var.encoding):
+            return False
         if not set(enc) <= _ENCODING_KEYS or not _plain_attrs(var.attrs) or _kind(var) is None:
             return False
         if _kind(var) == "str" and set(enc) - {"_FillValue"}:

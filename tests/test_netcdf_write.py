@@ -140,6 +140,22 @@ def test_lists_of_strings_as_attributes_typed_as_xarray_types_them(tmp_path):
     same_files(ds, encoding_for(ds), tmp_path)
 
 
+@pytest.mark.parametrize("key", ["coordinates", "bounds"])
+def test_coordinates_and_cf_keys_in_a_variables_encoding_honoured(tmp_path, key):
+    """xarray writes a variable's own ``encoding["coordinates"]`` in place of the coordinates
+    it would list, and leaves a coordinate named in a CF key of an encoding (``bounds``, ...)
+    out of every ``coordinates`` attribute: ``to_netcdf4`` writes the attributes it writes."""
+    ds = sample().assign_coords(c=("a", np.arange(5.0)), d=("a", np.arange(5.0) + 1))
+    ds["Sa"].encoding[key] = "c" if key == "coordinates" else "d"
+    enc = encoding_for(ds)
+    ds.to_netcdf(tmp_path / "xarray.nc", engine="netcdf4", format="NETCDF4", encoding=enc)
+    to_netcdf4(ds, tmp_path / "ours.nc", enc)
+    with netCDF4.Dataset(tmp_path / "xarray.nc") as a, netCDF4.Dataset(tmp_path / "ours.nc") as b:
+        assert ({n: v.__dict__.get("coordinates") for n, v in a.variables.items()}
+                == {n: v.__dict__.get("coordinates") for n, v in b.variables.items()})
+        assert a.__dict__.get("coordinates") == b.__dict__.get("coordinates")
+
+
 SWEEP = """
 [sweep]
 name = "nc"
