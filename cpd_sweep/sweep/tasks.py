@@ -156,8 +156,9 @@ def warm_up() -> float:
     # the same compiled kernels as any string, and its step limit, solved for dt = "auto",
     # is a 6 x 6 eigenvalue problem (well under 1 ms). The 80-element string used before cost
     # one 160 x 160 problem (15-20 ms, 5-7 % of a 15-point grid of 2 s runs) that no point
-    # needed: the driver solves the grid's own strings next (``schedule.prime_limits``), and
-    # hands them to every task.
+    # needed: the grid's own strings are solved later, by the driver for processes and
+    # distributed (``schedule.prime_limits``, handed to every task), by the first points for
+    # threads and synchronous (which share this process's memo).
     p = merged_params(None, {"pipe_length": 50.0, "collar_length": 0.0,
                              "element_length": 25.0})
     cache = zlib.crc32(os.environ.get("NUMBA_CACHE_DIR", "").encode())
