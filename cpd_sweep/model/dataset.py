@@ -87,7 +87,9 @@ class GitQuery:
 
     def result(self) -> tuple[str, str]:
         """``(commit, dirty)``: the commit hash or "unknown" outside a checkout (or before its
-        first commit), and "true", "false" or "unknown"."""
+        first commit), and "true", "false" or "unknown". Both come from the one ``git status``
+        call: if it fails or takes over 5 s (killed), the commit is lost too, and both are
+        "unknown" (:func:`parse_status` reads its text)."""
         if self._result is None:
             self._result = ("unknown", "unknown")
             if self._proc is not None:
@@ -98,12 +100,20 @@ class GitQuery:
                     self._proc.communicate()
                     out = None
                 if out is not None and self._proc.returncode == 0:
-                    lines = out.splitlines()
-                    oid = [ln.split()[2] for ln in lines if ln.startswith("# branch.oid ")]
-                    commit = oid[0] if oid and oid[0] != "(initial)" else "unknown"
-                    changed = any(ln and not ln.startswith("#") for ln in lines)
-                    self._result = (commit, "true" if changed else "false")
+                    self._result = parse_status(out)
         return self._result
+
+
+def parse_status(text: str) -> tuple[str, str]:
+    """``(commit, dirty)`` from the text of ``git status --porcelain=v2 --branch``: the
+    commit of its ``# branch.oid`` header ("unknown" before the first commit: "(initial)"),
+    and "true" if any tracked file is changed (an entry line other than untracked ``?`` or
+    ignored ``!``), else "false"."""
+    lines = text.splitlines()
+    oid = [ln.split()[2] for ln in lines if ln.startswith("# branch.oid ")]
+    commit = oid[0] if oid and oid[0] != "(initial)" else "unknown"
+    changed = any(ln and ln[0] not in "#?!" for ln in lines)
+    return commit, "true" if changed else "false"
 
 
 @functools.lru_cache(maxsize=1)

@@ -95,3 +95,28 @@ def test_sections_are_kept_as_json_without_the_geometry_shortcuts():
     assert got["sections"][1] == '[{"length": 900.0, "outer_diameter": 0.127, ' \
         '"inner_diameter": 0.1}, {"length": 100.0, "outer_diameter": 0.2, ' \
         '"inner_diameter": 0.07}]'
+
+
+OID = "9014bef9e96d49caf33b13b796470162802f516c"
+ENTRY = f"1 .M N... 100644 100644 100644 {OID[:40]} {OID[:40]} src/a.py"
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("# branch.oid (initial)\n# branch.head master\n", ("unknown", "false")),
+    ("# branch.oid (initial)\n# branch.head master\n1 A. N... 000000 100644 100644 "
+     f"{'0' * 40} {OID} a.py\n", ("unknown", "true")),
+    (f"# branch.oid {OID}\n# branch.head (detached)\n", (OID, "false")),
+    (f"# branch.oid {OID}\n# branch.head main\n# branch.upstream origin/main\n"
+     "# branch.ab +1 -0\n", (OID, "false")),  # clean
+    (f"# branch.oid {OID}\n# branch.head main\n{ENTRY}\n", (OID, "true")),  # modified
+    (f"# branch.oid {OID}\n# branch.head main\n2 R. N... 100644 100644 100644 {OID} {OID} "
+     "R100 b.py\ta.py\n", (OID, "true")),  # renamed
+    (f"# branch.oid {OID}\n# branch.head main\n? notes.txt\n! build/\n", (OID, "false")),
+    ("", ("unknown", "false")),
+])
+def test_git_status_parse(text, expected):
+    """The commit and dirty flag read from ``git status --porcelain=v2 --branch`` texts (as
+    git 2.x prints them): before the first commit, detached HEAD, clean, a modified or
+    renamed tracked file, untracked or ignored files only (not changes of the source)."""
+    from cpd_sweep.model.dataset import parse_status
+    assert parse_status(text) == expected
