@@ -10,7 +10,7 @@ A fig11-sized grid (Fa 5 x Ft 3 = 15 points, hard rock, 81-node string, dt 1e-4)
 order reversed every other round:
 
 * kernel: the grid's points one after the other in this process (the per-point function of
-  the sweep's tasks, an empty stability-limit memo, no dask, no files): the work a sweep
+  the sweep's tasks, the model's memos emptied, no dask, no files): the work a sweep
   cannot avoid; wall and CPU time, and each point's elapsed time;
 * for each scheduler on 1 and 2 workers, the whole :func:`cpd_sweep.sweep.engine.execute`
   (checks, lock, journal, warm-up, stability limits, fan-out, final NetCDF write), wall and
@@ -213,6 +213,10 @@ def report(res: dict) -> list:
                   "| scheduler | " + " | ".join(names) + " |", "|---" * (1 + len(names)) + "|"]
         lines += [f"| {s} | " + " | ".join(f"{v:.1f}" for v in f["breakdown_ms"].values())
                   + " |" for s, f in fig["by"].items()]
+        lines += ["", "Step limits: processes and distributed solve the grid's strings' limits "
+                  "in the driver before any point starts (phase \"limits\", in own costs, "
+                  "outside the points' elapsed times); threads, synchronous and the "
+                  "in-process kernel in their first points (inside them)."]
         if "repeats" in flags:
             lines += ["", f"FLAGGED: {flags['repeats']}"]
         lines.append("")

@@ -53,16 +53,33 @@ def bench_sweep(t_end: float):
     return parse_sweep(SWEEP.format(t_end=t_end, t_transient=t_end / 2))
 
 
+def forget_memos() -> None:
+    """Empty the model's per-process memos, as in a fresh process: the stability limits
+    (``stability._CACHE``), the chatter limits (``chatter._CACHE``) and the linear chain's
+    poles (``linear._POLE_CACHE``); private to the model, hence ``getattr`` (an older
+    checkout has fewer)."""
+    import importlib
+    for module, name in (("stability", "_CACHE"), ("chatter", "_CACHE"),
+                         ("linear", "_POLE_CACHE")):
+        try:
+            memo = getattr(importlib.import_module(f"cpd_sweep.model.{module}"), name, None)
+        except ImportError:
+            continue
+        if memo is not None:
+            memo.clear()
+
+
 def kernel_run(sweep) -> dict:
     """The grid's points one after the other in this process, no dask, no files: the work a
-    sweep cannot avoid. Starts with an empty stability-limit memo (``stability._CACHE``,
-    private to the model), as a fresh sweep does."""
-    from cpd_sweep.model import stability
+    sweep cannot avoid. Starts with the model's memos empty (:func:`forget_memos`), as a fresh
+    sweep does: the first point of each string solves its step limits, inside its elapsed
+    time (as with the threads and synchronous schedulers; processes and distributed solve
+    them in the driver: the sweep's "limits" phase, outside the points' elapsed times)."""
     from cpd_sweep.sweep.tasks import _point_record, single_threaded_blas, warm_up
     points = [(i, sweep.grid.overrides(i)) for i in range(sweep.grid.size)]
     with single_threaded_blas:  # as in the workers
         warm_up()
-        getattr(stability, "_CACHE", {}).clear()
+        forget_memos()
         c0, t0 = cpu_seconds(), time.perf_counter()
         records = [_point_record(i, o, sweep.preset, sweep.solver, sweep.output.kernel_output,
                                  ()) for i, o in points]
@@ -72,11 +89,10 @@ def kernel_run(sweep) -> dict:
 
 def sweep_run(sweep, scheduler: str, workers: int) -> dict:
     """One :func:`execute` into a temporary folder: its phases, wall and CPU time [s]."""
-    from cpd_sweep.model import stability
     from cpd_sweep.sweep.engine import execute
     if scheduler in ("distributed", "processes"):
         time.sleep(1.0)  # the previous pool's processes finish exiting: they would compete
-    getattr(stability, "_CACHE", {}).clear()  # as a fresh process
+    forget_memos()  # as a fresh process
     with tempfile.TemporaryDirectory() as tmp:
         c0, t0 = cpu_seconds(), time.perf_counter()
         t = execute(sweep, Path(tmp) / "bench.nc", scheduler=scheduler, workers=workers,
@@ -149,8 +165,12 @@ class Remote:
 
 def serve() -> None:
     """The server loop: a JSON job per line on stdin, its JSON result per line on stdout."""
-    out = sys.stdout
-    sys.stdout = sys.stderr  # anything the jobs print must not mix with the replies
+    # anything the jobs print must not mix with the replies, from Python or from a child
+    # process (which inherits fd 1): the replies go to a copy of fd 1, fd 1 becomes stderr
+    out = os.fdopen(os.dup(1), "w")
+    sys.stdout.flush()
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
     for line in sys.stdin:
         cmd = json.loads(line)
         try:
