@@ -8,7 +8,9 @@ import pytest
 from test_sweep_files import TINY, edit
 
 from cpd_sweep.config import merged_params
-from cpd_sweep.model.accuracy import ACCURACY_SUMMARIES, judged, relative_error
+from cpd_sweep.model.accuracy import (ACCURACY_FLOORS, ACCURACY_SUMMARIES, judged,
+                                      relative_error)
+from cpd_sweep.model.metrics import SUMMARY_NAMES
 from cpd_sweep.model.point import run_point
 from cpd_sweep.model.solver import Output, Solver
 from cpd_sweep.sweep.audit import audit_indices
@@ -93,3 +95,16 @@ def test_the_audit_judges_the_sweeps_own_summaries(tmp_path):
     assert attrs["convergence_audit_max_change"] == max(attrs["convergence_audit_S1"],
                                                         attrs["convergence_audit_rop"])
     assert "(S1 at" in attrs["convergence_audit"] or "(rop at" in attrs["convergence_audit"]
+    # each with its own floor: |rerun - record| / max(|record|, floor), worked out here from
+    # runs made here (the picks: the grid's two ends)
+    sweep = parse_sweep(text)
+    for name in ("S1", "rop"):
+        floor, k = ACCURACY_FLOORS[name], SUMMARY_NAMES.index(name)
+        changes = []
+        for i in (0, sweep.grid.size - 1):
+            p = merged_params(sweep.preset, sweep.grid.overrides(i), prefix="")
+            record, rerun = (run_point(p, Solver(dt=dt, t_end=0.3, t_transient=0.1),
+                                       Output(stride=0)).summary[k] for dt in (2e-4, 1e-4))
+            changes.append(abs(rerun - record) / max(abs(record), floor))
+        assert attrs[f"convergence_audit_{name}"] == pytest.approx(max(changes), rel=1e-12)
+        assert max(changes) > 0
