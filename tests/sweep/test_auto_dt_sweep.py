@@ -67,3 +67,19 @@ def test_a_fixed_step_sweep_has_no_estimate_variable(tmp_path):
     ds = execute(parse_sweep(edit(AUTO, 'dt = "auto"', "dt = 2e-4")), tmp_path / "f.nc",
                  scheduler="synchronous", quiet=True).dataset
     assert "dt_error_estimate" not in ds and "dt" in ds
+
+
+def test_an_extension_keeps_the_old_points_estimates(auto_run, tmp_path):
+    # --extend reads the old points back from the results file (sweep/extend.py), the
+    # estimate too: only the new points are computed, the old ones keep theirs bit for bit
+    _, whole = auto_run
+    out = tmp_path / "e.nc"
+    execute(parse_sweep(AUTO), out, scheduler="synchronous", quiet=True)
+    more = edit(AUTO, "axial_impact_amplitude = [5e3, 0.0]",
+                "axial_impact_amplitude = [5e3, 0.0, 2.5e3]")
+    run = execute(parse_sweep(more), out, extend=True, scheduler="synchronous", quiet=True)
+    assert run.n_computed == 2 and run.n_on_disk_before == 4
+    ext = run.dataset["dt_error_estimate"]
+    old = whole["dt_error_estimate"]
+    xr.testing.assert_identical(ext.sel(axial_impact_amplitude=old.axial_impact_amplitude), old)
+    assert np.all(ext.sel(axial_impact_amplitude=2.5e3).values > 0)  # the new points: theirs
