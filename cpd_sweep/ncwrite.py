@@ -10,7 +10,7 @@ operation, a lazily indexed array wrapper per variable) than in libnetcdf; bench
 the ``coordinates`` attributes, compression and chunking left to the same library defaults)
 and says ``False`` for anything else, which the caller then writes through xarray
 (:func:`cpd_sweep.io.to_netcdf4`). Same file: tested variable by variable and header by header
-against xarray's (tests/io/test_ncwrite.py).
+against xarray's (tests/test_netcdf_write.py).
 """
 from __future__ import annotations
 
@@ -22,6 +22,15 @@ import numpy as np
 # the encoding keys this writer understands (any other: xarray writes the file)
 _ENCODING_KEYS = {"zlib", "complevel", "dtype", "_FillValue"}
 _ATTR_TYPES = (str, Number, np.ndarray, np.number, list, tuple, bytes)
+# keys of a variable's own encoding by which xarray changes the attributes it writes
+# ("coordinates" and ``xarray.conventions.CF_RELATED_DATA``): then xarray writes the file
+try:
+    from xarray.conventions import CF_RELATED_DATA as _CF_RELATED
+except ImportError:  # (a private name; its value in xarray 2026.9)
+    _CF_RELATED = ("bounds", "grid_mapping", "climatology", "geometry", "node_coordinates",
+                   "node_count", "part_node_count", "interior_ring", "cell_measures",
+                   "formula_terms")
+_CF_ENCODING_KEYS = {"coordinates", *_CF_RELATED}
 
 
 def _kind(var) -> str | None:
@@ -42,6 +51,14 @@ def _plain_attrs(attrs: dict) -> bool:
     return all(isinstance(k, str) and k and isinstance(v, _ATTR_TYPES)
                and not isinstance(v, bool) and k not in ("_FillValue", "coordinates")
                for k, v in attrs.items())
+
+
+def _is_list_of_strings(value) -> bool:
+    """xarray's rule for a global attribute written as NC_STRING
+    (``xarray.backends.netCDF4_._is_list_of_strings``): more than one string; a one-element
+    list or tuple is NC_CHAR, like a str."""
+    arr = np.asarray(value)
+    return arr.dtype.kind in "US" and arr.size > 1
 
 
 def _coordinates(ds) -> tuple:
@@ -69,6 +86,8 @@ def writable(ds, encoding: dict) -> bool:
         return False
     for name, var in ds.variables.items():
         enc = encoding.get(name, {})
+        if _CF_ENCODING_KEYS & set(var.encoding):
+            return False
         if not set(enc) <= _ENCODING_KEYS or not _plain_attrs(var.attrs) or _kind(var) is None:
             return False
         if _kind(var) == "str" and set(enc) - {"_FillValue"}:
@@ -94,8 +113,7 @@ def write(ds, path: str | Path, encoding: dict) -> None:
         if global_coords:
             attrs["coordinates"] = global_coords
         for key, value in attrs.items():
-            if isinstance(value, (list, tuple)) and value and all(isinstance(v, str)
-                                                                  for v in value):
+            if _is_list_of_strings(value):
                 nc.setncattr_string(key, value)
             else:
                 nc.setncattr(key, value)
