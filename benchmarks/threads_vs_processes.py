@@ -2,7 +2,7 @@
 
     python benchmarks/threads_vs_processes.py [--t-end 10] [--rounds 4]
 
-The bench sweep's 15 points (``bench_sweep.SWEEP``) run in each round three ways, back to
+The bench sweep's 15 points (``sweep_timing.SWEEP``) run in each round three ways, back to
 back: all in this process's main thread; split over two threads of one pool (the ``threads``
 scheduler's situation: the kernels release the GIL); split over two processes. The speed-up of
 each against the first, in the same round, says whether the second core is there at all (both
@@ -18,7 +18,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bench_sweep  # noqa: E402  (benchmarks/)
+from sweep_timing import bench_sweep  # noqa: E402  (benchmarks/)
 
 T_END = [10.0]  # set by main() before the pool's processes start (fork)
 
@@ -27,7 +27,7 @@ def run_points(indices) -> float:
     """Wall time [s] of ``run_point`` over the grid points ``indices`` in this thread."""
     from cpd_sweep.config import merged_params
     from cpd_sweep.model.point import run_point
-    sweep = bench_sweep.bench_sweep(T_END[0])
+    sweep = bench_sweep(T_END[0])
     params = [merged_params(sweep.preset, sweep.grid.overrides(i)) for i in indices]
     start = time.perf_counter()
     for p in params:
@@ -41,7 +41,7 @@ def main(argv=None) -> list:
     ap.add_argument("--rounds", type=int, default=4)
     args = ap.parse_args(argv)
     T_END[0] = args.t_end
-    n = bench_sweep.bench_sweep(args.t_end).grid.size
+    n = bench_sweep(args.t_end).grid.size
     halves = [list(range(0, n, 2)), list(range(1, n, 2))]
     threads, processes = ThreadPoolExecutor(2), ProcessPoolExecutor(2)
     run_points([0])  # compile or load the kernels; and in each process

@@ -85,12 +85,12 @@ def writable(ds, encoding: dict) -> bool:
     if "coordinates" in ds.attrs or any(" " in str(n) or "/" in str(n) for n in ds.variables):
         return False
     for name, var in ds.variables.items():
-        enc = encoding.get(name, {})
+        enc, kind = encoding.get(name, {}), _kind(var)
         if _CF_ENCODING_KEYS & set(var.encoding):
             return False
-        if not set(enc) <= _ENCODING_KEYS or not _plain_attrs(var.attrs) or _kind(var) is None:
+        if not set(enc) <= _ENCODING_KEYS or not _plain_attrs(var.attrs) or kind is None:
             return False
-        if _kind(var) == "str" and set(enc) - {"_FillValue"}:
+        if kind == "str" and set(enc) - {"_FillValue"}:
             return False  # (compression of strings: HDF5 cannot; xarray's handling differs)
         if "dtype" in enc and not (np.dtype(enc["dtype"]).kind == "f" == var.dtype.kind):
             return False

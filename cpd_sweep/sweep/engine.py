@@ -114,9 +114,8 @@ def completed_results(out: Path, sweep: Sweep):
 
 
 def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fresh: bool,
-                    quiet: bool, command: str, t0: float, extend: bool = False,
-                    git: GitQuery | None = None) -> SweepRun:
-    git = git or GitQuery()
+                    quiet: bool, command: str, t0: float, extend: bool,
+                    git: GitQuery) -> SweepRun:
     jpath = journal_path(out)
     header = store.header_for(sweep)
     found = None  # what a journal to continue holds
@@ -199,7 +198,8 @@ def _execute_locked(sweep: Sweep, out: Path, compute: Compute, resume: bool, fre
                 task, args = root_chunk, (sweep.preset,)
             elif chunks:
                 args = (sweep.preset, sweep.solver, sweep.output.kernel_output, trace_rows,
-                        prime_limits(sweep, todo, compute.scheduler), sweep.start, sweep.output.save_state)
+                        prime_limits(sweep, todo, compute.scheduler), sweep.start,
+                        sweep.output.save_state)
             t_limits = time.perf_counter() - t_fan
             if chunks:
                 _fan_out(chunks, args, compute, on_result, progress.begin, client, task, after)
